@@ -1,0 +1,9 @@
+#![doc = include_str!("../README.md")]
+
+pub mod frames;
+pub mod spec;
+pub mod task;
+pub mod validate;
+
+pub use task::{Fixture, FixtureType, Pose2D, Task, WrapDirection};
+pub use validate::{ValidationError, validate_task};

@@ -1,0 +1,249 @@
+//! Every number of `shared/board-spec.md` (task board spec v1), in SI units.
+//!
+//! This module is the one place in the code that holds them. Where the spec is
+//! silent, the value chosen is marked `(choice)` and explained in the docs.
+
+/// Board: the top surface, frame B at its lower-left corner.
+pub mod board {
+    /// Extent along B's x axis, m.
+    pub const SIZE_X_M: f64 = 0.60;
+    /// Extent along B's y axis, m.
+    pub const SIZE_Y_M: f64 = 0.45;
+    /// Thickness of the board below z = 0, m (choice: a 12 mm aluminium plate).
+    pub const THICKNESS_M: f64 = 0.012;
+    /// sRGB colour of the board's top.
+    pub const COLOUR: [u8; 3] = [45, 45, 45];
+}
+
+/// The robot base frame R relative to the board.
+pub mod base {
+    /// Position of B's origin in R, m (axes parallel).
+    pub const BOARD_ORIGIN_IN_BASE_M: [f64; 3] = [-0.30, 0.15, 0.00];
+}
+
+/// The nominal camera mount. Scenes carry their own transform; this is only the
+/// nominal value the simulator perturbs.
+pub mod camera_mount {
+    /// Nominal position of C's origin in B, m. C looks straight down:
+    /// C x = B x, C y = -B y, C z = -B z.
+    pub const ORIGIN_IN_BOARD_M: [f64; 3] = [0.30, 0.225, 0.85];
+}
+
+/// START: the cable clamp.
+pub mod start {
+    /// Half extents of the box in F, m.
+    pub const HALF_EXTENTS_M: [f64; 3] = [0.020, 0.015, 0.0125];
+    /// Height of the box, m.
+    pub const HEIGHT_M: f64 = 0.025;
+    /// Where the cable leaves the clamp, in F, m; it heads +x.
+    pub const CABLE_EXIT_IN_FIXTURE_M: [f64; 3] = [0.020, 0.0, 0.002];
+    /// sRGB colour.
+    pub const COLOUR: [u8; 3] = [40, 90, 220];
+    /// Footprint aspect ratio seen by PCA.
+    pub const PCA_RATIO: f64 = 1.33;
+}
+
+/// PIVOT: a peg with a cap.
+pub mod pivot {
+    /// Shaft radius, m.
+    pub const SHAFT_RADIUS_M: f64 = 0.006;
+    /// Shaft top (cap bottom), m.
+    pub const SHAFT_HEIGHT_M: f64 = 0.036;
+    /// Cap radius, m.
+    pub const CAP_RADIUS_M: f64 = 0.012;
+    /// Cap top, m.
+    pub const CAP_TOP_M: f64 = 0.040;
+    /// sRGB colour.
+    pub const COLOUR: [u8; 3] = [235, 200, 30];
+    /// Footprint aspect ratio seen by PCA.
+    pub const PCA_RATIO: f64 = 1.0;
+}
+
+/// SLOT: a channel between two walls along local x.
+pub mod slot {
+    /// Half length of the walls along x, m.
+    pub const HALF_LENGTH_M: f64 = 0.025;
+    /// Wall height, m.
+    pub const WALL_HEIGHT_M: f64 = 0.025;
+    /// Inner face of a wall, |y|, m (the channel is 0.0046 wide).
+    pub const WALL_INNER_Y_M: f64 = 0.0023;
+    /// Outer face of a wall, |y|, m.
+    pub const WALL_OUTER_Y_M: f64 = 0.0120;
+    /// Channel floor height, m.
+    pub const FLOOR_Z_M: f64 = 0.005;
+    /// Depth of the chamfer at the channel's top, m.
+    pub const CHAMFER_DEPTH_M: f64 = 0.003;
+    /// Width of the channel at the very top of the chamfer, m.
+    pub const CHAMFER_TOP_WIDTH_M: f64 = 0.010;
+    /// sRGB colour.
+    pub const COLOUR: [u8; 3] = [215, 40, 40];
+    /// Footprint aspect ratio seen by PCA.
+    pub const PCA_RATIO: f64 = 2.08;
+}
+
+/// CONNECTOR: a USB-A socket, inserted from the top.
+pub mod connector {
+    /// Half extents of the housing in F (x, y) and its height, m.
+    pub const HALF_EXTENTS_M: [f64; 2] = [0.015, 0.010];
+    /// Housing height, m.
+    pub const HEIGHT_M: f64 = 0.025;
+    /// Receptacle opening along x, m.
+    pub const RECEPTACLE_X_M: f64 = 0.0125;
+    /// Receptacle opening along y, m.
+    pub const RECEPTACLE_Y_M: f64 = 0.0051;
+    /// Receptacle depth, m.
+    pub const RECEPTACLE_DEPTH_M: f64 = 0.012;
+    /// sRGB colour.
+    pub const COLOUR: [u8; 3] = [40, 170, 70];
+    /// Footprint aspect ratio seen by PCA.
+    pub const PCA_RATIO: f64 = 1.5;
+}
+
+/// The cable and its plug.
+pub mod cable {
+    /// Length from the clamp exit to the plug, m.
+    pub const LENGTH_M: f64 = 1.00;
+    /// Diameter, m.
+    pub const DIAMETER_M: f64 = 0.0040;
+    /// Linear density, kg/m.
+    pub const LINEAR_DENSITY_KG_PER_M: f64 = 0.025;
+    /// Nominal bending stiffness EI, N m^2.
+    pub const BENDING_STIFFNESS_NOMINAL_NM2: f64 = 5e-4;
+    /// Range the bending stiffness is drawn from per trial, N m^2.
+    pub const BENDING_STIFFNESS_RANGE_NM2: (f64, f64) = (2e-4, 1e-3);
+    /// Torsional stiffness GJ as a multiple of EI.
+    pub const TORSION_OVER_BENDING: f64 = 0.75;
+    /// Friction coefficient against the board, drawn per trial.
+    pub const FRICTION_BOARD_RANGE: (f64, f64) = (0.3, 0.5);
+    /// Friction coefficient against fixtures, drawn per trial.
+    pub const FRICTION_FIXTURE_RANGE: (f64, f64) = (0.2, 0.4);
+    /// Friction coefficient against the gel pad and finger, drawn per trial.
+    pub const FRICTION_FINGER_RANGE: (f64, f64) = (0.8, 1.2);
+    /// sRGB colour.
+    pub const COLOUR: [u8; 3] = [240, 240, 240];
+    /// Longest rod segment the simulator may use, m.
+    pub const MAX_SEGMENT_M: f64 = 0.007;
+}
+
+/// The USB-A plug at the cable's free end.
+pub mod plug {
+    /// Metal shell: width (x in the receptacle), thickness (y), length, m.
+    pub const SHELL_SIZE_M: [f64; 3] = [0.0120, 0.0045, 0.012];
+    /// Overmould: width, thickness, length, m.
+    pub const OVERMOULD_SIZE_M: [f64; 3] = [0.016, 0.008, 0.020];
+    /// Mass of the whole plug, kg.
+    pub const MASS_KG: f64 = 0.010;
+    /// Shell colour.
+    pub const SHELL_COLOUR: [u8; 3] = [190, 190, 190];
+    /// Overmould colour.
+    pub const OVERMOULD_COLOUR: [u8; 3] = [30, 30, 30];
+    /// Clearance a side along the receptacle's x, m.
+    pub const CLEARANCE_X_M: f64 = 0.00025;
+    /// Clearance a side along the receptacle's y, m.
+    pub const CLEARANCE_Y_M: f64 = 0.00030;
+}
+
+/// The UR5e arm.
+pub mod arm {
+    /// Fastest pose-streaming rate, Hz.
+    pub const MAX_STREAM_RATE_HZ: f64 = 500.0;
+    /// Linear TCP speed the primitives stay under, m/s.
+    pub const MAX_LINEAR_SPEED_M_PER_S: f64 = 0.10;
+    /// Angular TCP speed the primitives stay under, rad/s.
+    pub const MAX_ANGULAR_SPEED_RAD_PER_S: f64 = 0.5;
+    /// Repeatability, m (one sigma of the reached pose).
+    pub const REPEATABILITY_M: f64 = 0.00003;
+    /// Contact force above which the arm stops protectively, N (choice: the
+    /// UR5e's default force limit for a collaborative cell is 150 N; a cable
+    /// cell uses the tighter 50 N).
+    pub const PROTECTIVE_STOP_FORCE_N: f64 = 50.0;
+}
+
+/// The volume the TCP may move in, in B (choice: the board's footprint up to
+/// 0.30 m above it; the spec names the board's volume without a height).
+pub mod workspace {
+    /// Lower corner of the TCP's allowed box in B, m.
+    pub const TCP_MIN_IN_BOARD_M: [f64; 3] = [0.0, 0.0, 0.0];
+    /// Upper corner of the TCP's allowed box in B, m.
+    pub const TCP_MAX_IN_BOARD_M: [f64; 3] = [0.60, 0.45, 0.30];
+}
+
+/// The WSG-50 gripper.
+pub mod gripper {
+    /// Smallest width, m.
+    pub const MIN_WIDTH_M: f64 = 0.0;
+    /// Largest width, m.
+    pub const MAX_WIDTH_M: f64 = 0.110;
+    /// Fastest finger speed, m/s.
+    pub const MAX_SPEED_M_PER_S: f64 = 0.42;
+    /// Smallest grip force, N.
+    pub const MIN_FORCE_N: f64 = 5.0;
+    /// Largest grip force, N.
+    pub const MAX_FORCE_N: f64 = 80.0;
+    /// Grip force error, a fraction of the command (uniform, +-).
+    pub const FORCE_ERROR_FRACTION: f64 = 0.05;
+}
+
+/// The GelSight fingertip sensor.
+pub mod tactile {
+    /// Image width, px.
+    pub const WIDTH_PX: u32 = 320;
+    /// Image height, px.
+    pub const HEIGHT_PX: u32 = 240;
+    /// Pad resolution, m per pixel.
+    pub const M_PER_PX: f64 = 0.0000625;
+    /// Frame rate, Hz.
+    pub const FRAME_RATE_HZ: f64 = 60.0;
+    /// Latency from exposure to delivery, s.
+    pub const LATENCY_S: f64 = 0.075;
+    /// Marker grid: columns (along image x) and rows.
+    pub const MARKER_GRID: (u32, u32) = (9, 7);
+    /// Marker pitch, m.
+    pub const MARKER_PITCH_M: f64 = 0.0020;
+    /// Marker radius, m.
+    pub const MARKER_RADIUS_M: f64 = 0.0005;
+    /// Pixel noise, grey levels (one sigma).
+    pub const PIXEL_NOISE_SIGMA: f64 = 3.0;
+    /// Marker centre jitter, px (one sigma).
+    pub const MARKER_JITTER_SIGMA_PX: f64 = 0.3;
+    /// Tactile data older than this is a stale-data fault, s.
+    pub const STALE_AFTER_S: f64 = 0.100;
+}
+
+/// The Azure Kinect in NFOV mode.
+pub mod kinect {
+    /// Depth image width, px.
+    pub const WIDTH_PX: u32 = 640;
+    /// Depth image height, px.
+    pub const HEIGHT_PX: u32 = 576;
+    /// Footprint of one pixel on the board at the nominal mount, m.
+    pub const M_PER_PX_AT_BOARD: f64 = 0.002;
+    /// Depth noise, m (one sigma).
+    pub const DEPTH_NOISE_SIGMA_M: f64 = 0.0015;
+    /// Fraction of points that are outliers.
+    pub const OUTLIER_FRACTION: f64 = 0.005;
+}
+
+/// The noise a real cell has, drawn per trial.
+pub mod noise {
+    /// Fixture placement vs the task, m (one sigma, in x and in y).
+    pub const FIXTURE_XY_SIGMA_M: f64 = 0.0005;
+    /// Fixture placement vs the task, rad (one sigma, yaw).
+    pub const FIXTURE_YAW_SIGMA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+    /// Camera-to-robot calibration error, m (one sigma, each axis).
+    pub const CAMERA_TRANSLATION_SIGMA_M: f64 = 0.0015;
+    /// Camera-to-robot calibration error, rad (one sigma, each axis).
+    pub const CAMERA_ROTATION_SIGMA_RAD: f64 = 0.3 * std::f64::consts::PI / 180.0;
+}
+
+/// When an operation counts as done, judged from the physical state.
+pub mod success {
+    /// Slot: the centreline is inside the channel where |y| is at most this, m.
+    pub const SLOT_MAX_ABS_Y_M: f64 = 0.0023;
+    /// Slot: and z is at most this, m.
+    pub const SLOT_MAX_Z_M: f64 = 0.022;
+    /// Slot: over at least this much of the channel's length, m.
+    pub const SLOT_MIN_INSIDE_LENGTH_M: f64 = 0.040;
+    /// Insert: the shell is at least this deep in the receptacle, m.
+    pub const INSERT_MIN_DEPTH_M: f64 = 0.010;
+}

@@ -1,0 +1,20 @@
+#![doc = include_str!("../README.md")]
+
+mod devices;
+mod error;
+mod operation;
+mod rig;
+mod types;
+
+pub mod faults;
+pub mod limits;
+pub mod mock;
+
+pub use devices::{Arm, Camera, Clock, Gripper, TactileSensor, TactileStateSource};
+pub use error::{Device, ErrorKind, HwError};
+pub use operation::{OpCompleter, OpState, Operation};
+pub use rig::Rig;
+pub use types::{
+    ArmMode, ArmState, ForceModeCommand, GripperState, GripperStatus, PointCloud, TactileFrame,
+    TactileGroundTruth, TactileState, Twist, Wrench,
+};

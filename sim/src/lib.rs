@@ -1,0 +1,7 @@
+#![doc = include_str!("../README.md")]
+
+pub mod snapshot;
+
+pub use snapshot::{
+    CableParams, PadContact, PadContactPoint, PlacedFixture, Scenario, WorldSnapshot,
+};

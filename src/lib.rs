@@ -1,0 +1,1 @@
+//! cablebt: the server and the command line's glue. See the README.
