@@ -1,9 +1,10 @@
 #![doc = include_str!("../README.md")]
 
+pub mod footprint;
 pub mod frames;
 pub mod spec;
 pub mod task;
 pub mod validate;
 
 pub use task::{Fixture, FixtureType, Pose2D, Task, WrapDirection};
-pub use validate::{ValidationError, validate_task};
+pub use validate::{ValidationError, cable_path_lower_bound_m, validate_task};
