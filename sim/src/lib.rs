@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+pub mod scenario;
 pub mod snapshot;
 
 pub use snapshot::{
