@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+mod call;
 mod devices;
 mod error;
 mod operation;
@@ -10,6 +11,7 @@ pub mod faults;
 pub mod limits;
 pub mod mock;
 
+pub use call::{ArmCall, Call, GripperCall};
 pub use devices::{Arm, Camera, Clock, Gripper, TactileSensor, TactileStateSource};
 pub use error::{Device, ErrorKind, HwError};
 pub use operation::{OpCompleter, OpState, Operation};
