@@ -209,13 +209,11 @@ impl MockGripper {
     /// Starts a motion to `to_width_m`, preempting a running one.
     fn start(
         &self,
-        call: GripperCall,
         command: GripperCommand,
         to_width_m: f64,
         speed_m_per_s: f64,
         kind: MotionKind,
     ) -> Result<Operation, HwError> {
-        self.fails.take(call)?;
         check_range(
             "speed_m_per_s",
             speed_m_per_s,
@@ -350,21 +348,17 @@ impl Gripper for MockGripper {
     }
 
     fn move_to(&self, width_m: f64, speed_m_per_s: f64) -> Result<Operation, HwError> {
+        self.fails.take(GripperCall::MoveTo)?;
         check_width(width_m)?;
         let command = GripperCommand::MoveTo {
             width_m,
             speed_m_per_s,
         };
-        self.start(
-            GripperCall::MoveTo,
-            command,
-            width_m,
-            speed_m_per_s,
-            MotionKind::Move,
-        )
+        self.start(command, width_m, speed_m_per_s, MotionKind::Move)
     }
 
     fn grasp(&self, force_n: f64, speed_m_per_s: f64) -> Result<Operation, HwError> {
+        self.fails.take(GripperCall::Grasp)?;
         check_range(
             "force_n",
             force_n,
@@ -379,22 +373,17 @@ impl Gripper for MockGripper {
             force_n,
             meets_part: false,
         };
-        self.start(GripperCall::Grasp, command, 0.0, speed_m_per_s, kind)
+        self.start(command, 0.0, speed_m_per_s, kind)
     }
 
     fn release(&self, width_m: f64, speed_m_per_s: f64) -> Result<Operation, HwError> {
+        self.fails.take(GripperCall::Release)?;
         check_width(width_m)?;
         let command = GripperCommand::Release {
             width_m,
             speed_m_per_s,
         };
-        self.start(
-            GripperCall::Release,
-            command,
-            width_m,
-            speed_m_per_s,
-            MotionKind::Move,
-        )
+        self.start(command, width_m, speed_m_per_s, MotionKind::Move)
     }
 
     fn stop(&self) -> Result<(), HwError> {
