@@ -772,4 +772,28 @@ mod tests {
         );
         rig.arm.stream_pose(&home_plus([0.008, 0.0, 0.0])).unwrap();
     }
+
+    #[test]
+    fn a_ramp_at_the_spec_speed_runs_through_a_limited_cell_like_rig() {
+        let mock = MockRig::cell_like();
+        let rig = limit_rig(mock.rig());
+        let v = spec::arm::MAX_LINEAR_SPEED_M_PER_S;
+        let cycle_s = 0.002;
+        for i in 1..=500 {
+            let t_s = cycle_s * f64::from(i);
+            rig.arm
+                .stream_pose(&home_plus([v * t_s, 0.0, 0.0]))
+                .unwrap();
+            rig.clock.advance_to(t_s).unwrap();
+        }
+        rig.clock.advance_to(1.5).unwrap();
+        let reached = rig.arm.state().unwrap().tcp_in_base;
+        let error_m =
+            (reached.translation.vector - home_plus([v, 0.0, 0.0]).translation.vector).norm();
+        assert!(
+            error_m < 1e-6,
+            "the arm ended {error_m} m from the ramp's end"
+        );
+        assert_eq!(mock.arm.streamed_poses().len(), 500);
+    }
 }
