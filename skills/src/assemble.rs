@@ -1,0 +1,132 @@
+//! Task assembly: a [`Task`] becomes one tree, a subtree per route entry, each
+//! parameterised by its fixture's pose (and wrap), handing the TCP pose where one
+//! primitive ends to the next as its start.
+
+use cablebt_core::{FixtureType, Pose2D, Task, WrapDirection};
+
+use crate::def::{PrimitiveInfo, TreeDef};
+use crate::error::AssemblyError;
+use crate::ports::PortValue;
+use crate::trees::TreeLibrary;
+use crate::xml::{escape, write_model_entry};
+
+/// Choices for [`assemble_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AssemblyOptions {
+    /// Seed for the insertion primitive's re-sampling of its start point.
+    pub seed: u64,
+}
+
+/// The primitive that handles a fixture type.
+pub fn primitive_for(kind: FixtureType) -> &'static str {
+    match kind {
+        FixtureType::Start => "follow",
+        FixtureType::Pivot => "pivot",
+        FixtureType::Slot => "slot",
+        FixtureType::Connector => "insert",
+    }
+}
+
+/// The ID of an assembled task's main tree.
+pub const TASK_TREE_ID: &str = "task";
+
+/// Assembles an already validated task with default options (seed 0).
+pub fn assemble(task: &Task, trees: &TreeLibrary) -> Result<TreeDef, AssemblyError> {
+    assemble_with(task, trees, &AssemblyOptions::default())
+}
+
+fn pose_text(p: &Pose2D) -> String {
+    PortValue::Pose2D(*p).to_text()
+}
+
+/// Assembles an already validated task.
+///
+/// The main tree is a Sequence: `ReadTcpPose` writes `{handoff_0}`, then route
+/// entry `i` runs its primitive with `start_pose="{handoff_i}"` and
+/// `end_pose="{handoff_<i+1>}"`, its fixture's pose, its neighbours' poses and,
+/// for a pivot, its wrap. Only ports the primitive declares are passed.
+pub fn assemble_with(
+    task: &Task,
+    trees: &TreeLibrary,
+    options: &AssemblyOptions,
+) -> Result<TreeDef, AssemblyError> {
+    if task.route.is_empty() {
+        return Err(AssemblyError::EmptyRoute);
+    }
+    let n = task.route.len();
+    let mut body = String::new();
+    let mut entries = Vec::new();
+    for (i, fixture) in task.route.iter().enumerate() {
+        let kind = fixture
+            .kind
+            .ok_or_else(|| AssemblyError::MissingFixtureType {
+                index: i,
+                fixture_id: fixture.id.clone(),
+            })?;
+        let primitive = primitive_for(kind);
+        let declared = trees
+            .subtree_ports(primitive)
+            .ok_or_else(|| AssemblyError::MissingTree(primitive.to_string()))?;
+        let prev = &task.route[i.saturating_sub(1)].pose;
+        let next = &task.route[(i + 1).min(n - 1)].pose;
+        let mut ports: Vec<(&str, String)> = vec![
+            ("fixture", pose_text(&fixture.pose)),
+            ("prev_fixture", pose_text(prev)),
+            ("next_fixture", pose_text(next)),
+            ("start_pose", format!("{{handoff_{i}}}")),
+            ("end_pose", format!("{{handoff_{}}}", i + 1)),
+            ("seed", options.seed.to_string()),
+        ];
+        if kind == FixtureType::Pivot {
+            let wrap = fixture.wrap.ok_or_else(|| AssemblyError::MissingWrap {
+                index: i,
+                fixture_id: fixture.id.clone(),
+            })?;
+            ports.push((
+                "wrap",
+                match wrap {
+                    WrapDirection::Ccw => "ccw".to_string(),
+                    WrapDirection::Cw => "cw".to_string(),
+                },
+            ));
+        }
+        let mut attrs = String::new();
+        for (k, v) in ports
+            .iter()
+            .filter(|(k, _)| declared.iter().any(|p| p.name == *k))
+        {
+            attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
+        }
+        let name = format!("route[{i}] {primitive} {}", fixture.id);
+        body.push_str(&format!(
+            "      <SubTree ID=\"{primitive}\" name=\"{}\"{attrs}/>\n",
+            escape(&name)
+        ));
+        entries.push(PrimitiveInfo {
+            route_index: i,
+            fixture_id: fixture.id.clone(),
+            primitive: primitive.to_string(),
+        });
+    }
+    let mut model = String::new();
+    if let Some(spec) = trees.nodes().get("ReadTcpPose") {
+        write_model_entry(
+            &mut model,
+            spec.category,
+            &spec.name,
+            &spec.description,
+            &spec.ports,
+        );
+    }
+    let xml = format!(
+        "<root BTCPP_format=\"4\" main_tree_to_execute=\"{TASK_TREE_ID}\">\n  <BehaviorTree ID=\"{TASK_TREE_ID}\">\n    <Sequence name=\"{}\">\n      <ReadTcpPose name=\"hand-off 0\" pose=\"{{handoff_0}}\"/>\n{body}    </Sequence>\n  </BehaviorTree>\n  <TreeNodesModel>\n{model}  </TreeNodesModel>\n</root>\n",
+        escape(&format!("task {}", task.board_id))
+    );
+    let lib = trees.with_source("<assembled task>", &xml)?;
+    let mut def = lib.tree_def(TASK_TREE_ID)?;
+    let route_nodes: Vec<u32> = def.nodes[0].info.children.iter().skip(1).copied().collect();
+    for (node, info) in route_nodes.into_iter().zip(entries) {
+        def.nodes[node as usize].info.primitive = Some(info);
+    }
+    Ok(def)
+}

@@ -1,0 +1,262 @@
+//! Gripper leaves. Each starts one gripper [`Operation`] and maps it to Running;
+//! the force-triggered ones watch the tactile grip force and stop the fingers
+//! when it crosses the threshold. Halting cancels the operation and stops the
+//! fingers where they are (a held force is kept: the gripper holds).
+
+use cablebt_core::spec::gripper as gripper_spec;
+use cablebt_hw::{OpState, Operation};
+
+use crate::error::LeafError;
+use crate::leaves::{Leaf, LeafCtx};
+use crate::library::{NodeLibrary, NodeSpec};
+use crate::ports::{PortSpec, PortType};
+use crate::{NodeCategory, NodeStatus};
+
+fn stop_gripper(ctx: &LeafCtx<'_>, op: Option<Operation>) {
+    if let Some(op) = op {
+        op.cancel();
+    }
+    if let Err(e) = ctx.rig.gripper.stop() {
+        tracing::warn!(node = ctx.node_id, error = %e, "gripper stop failed");
+    }
+}
+
+fn finished(op: &Operation) -> Result<Option<OpState>, LeafError> {
+    match op.poll() {
+        OpState::Running => Ok(None),
+        OpState::Failed(e) => Err(LeafError::from(e)),
+        other => Ok(Some(other)),
+    }
+}
+
+fn speed(ctx: &LeafCtx<'_>) -> Result<f64, LeafError> {
+    let v: f64 = ctx.input("speed_m_per_s")?;
+    if v <= 0.0 {
+        return Err(LeafError::Port {
+            port: "speed_m_per_s".into(),
+            problem: format!("{v} must be positive"),
+        });
+    }
+    Ok(v.min(gripper_spec::MAX_SPEED_M_PER_S))
+}
+
+/// Closes slowly until the grip force GelSight measures exceeds `force_n`, then
+/// stops the fingers (holding).
+#[derive(Default)]
+pub struct CloseUntilGripForce {
+    op: Option<Operation>,
+}
+
+impl CloseUntilGripForce {
+    fn step(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let threshold: f64 = ctx.input("force_n")?;
+        let touch = ctx.tactile()?;
+        if touch.normal_force_n > threshold {
+            if self.op.take().is_some() {
+                ctx.rig.gripper.stop()?;
+            }
+            ctx.set_detail(format!(
+                "grip force {:.2} N > {threshold} N",
+                touch.normal_force_n
+            ));
+            return Ok(NodeStatus::Success);
+        }
+        let Some(op) = &self.op else {
+            let width: f64 = ctx.input("min_width_m")?;
+            self.op = Some(
+                ctx.rig
+                    .gripper
+                    .move_to(width.max(gripper_spec::MIN_WIDTH_M), speed(ctx)?)?,
+            );
+            return Ok(NodeStatus::Running);
+        };
+        match finished(op)? {
+            None => Ok(NodeStatus::Running),
+            Some(state) => {
+                self.op = None;
+                let width = ctx
+                    .rig
+                    .gripper
+                    .state()
+                    .map(|s| s.width_m)
+                    .unwrap_or(f64::NAN);
+                Err(LeafError::Failed(format!(
+                    "gripper {} at width {:.1} mm with grip force {:.2} N, never above {threshold} N",
+                    if state == OpState::Cancelled {
+                        "was cancelled"
+                    } else {
+                        "closed"
+                    },
+                    width * 1e3,
+                    touch.normal_force_n
+                )))
+            }
+        }
+    }
+}
+
+impl Leaf for CloseUntilGripForce {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let out = self.step(ctx);
+        if out.is_err() {
+            stop_gripper(ctx, self.op.take());
+        }
+        out
+    }
+
+    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
+        stop_gripper(ctx, self.op.take());
+    }
+}
+
+/// Opens slowly until the grip force GelSight measures falls below `force_n`,
+/// then stops the fingers (the cable stays loosely between them).
+#[derive(Default)]
+pub struct OpenUntilGripForce {
+    op: Option<Operation>,
+}
+
+impl OpenUntilGripForce {
+    fn step(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let threshold: f64 = ctx.input("force_n")?;
+        let touch = ctx.tactile()?;
+        if touch.normal_force_n < threshold {
+            if self.op.take().is_some() {
+                ctx.rig.gripper.stop()?;
+            }
+            ctx.set_detail(format!(
+                "grip force {:.2} N < {threshold} N",
+                touch.normal_force_n
+            ));
+            return Ok(NodeStatus::Success);
+        }
+        let Some(op) = &self.op else {
+            let width: f64 = ctx.input("max_width_m")?;
+            self.op = Some(
+                ctx.rig
+                    .gripper
+                    .release(width.min(gripper_spec::MAX_WIDTH_M), speed(ctx)?)?,
+            );
+            return Ok(NodeStatus::Running);
+        };
+        match finished(op)? {
+            None => Ok(NodeStatus::Running),
+            Some(_) => {
+                self.op = None;
+                Err(LeafError::Failed(format!(
+                    "gripper opened fully with grip force still {:.2} N, not below {threshold} N",
+                    touch.normal_force_n
+                )))
+            }
+        }
+    }
+}
+
+impl Leaf for OpenUntilGripForce {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let out = self.step(ctx);
+        if out.is_err() {
+            stop_gripper(ctx, self.op.take());
+        }
+        out
+    }
+
+    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
+        stop_gripper(ctx, self.op.take());
+    }
+}
+
+/// Moves the fingers to a width (no force control).
+#[derive(Default)]
+pub struct GripperMoveTo {
+    op: Option<Operation>,
+}
+
+impl Leaf for GripperMoveTo {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let Some(op) = &self.op else {
+            let width: f64 = ctx.input("width_m")?;
+            let op = ctx.rig.gripper.move_to(width, speed(ctx)?)?;
+            // A call with nothing to do may hand back a finished operation.
+            if let Some(state) = finished(&op)? {
+                return Ok(if state == OpState::Succeeded {
+                    NodeStatus::Success
+                } else {
+                    NodeStatus::Failure
+                });
+            }
+            self.op = Some(op);
+            return Ok(NodeStatus::Running);
+        };
+        match finished(op) {
+            Ok(None) => Ok(NodeStatus::Running),
+            Ok(Some(OpState::Succeeded)) => {
+                self.op = None;
+                Ok(NodeStatus::Success)
+            }
+            Ok(Some(_)) => {
+                self.op = None;
+                Err(LeafError::Failed("gripper motion was cancelled".into()))
+            }
+            Err(e) => {
+                self.op = None;
+                Err(e)
+            }
+        }
+    }
+
+    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
+        stop_gripper(ctx, self.op.take());
+    }
+}
+
+pub(crate) fn register(lib: &mut NodeLibrary) {
+    use PortType::Float;
+    let speed = |d: &str| {
+        PortSpec::input(
+            "speed_m_per_s",
+            Float,
+            Some(d),
+            "Finger speed, m/s (capped at the gripper's limit).",
+        )
+    };
+    lib.add(NodeSpec::leaf(
+        "CloseUntilGripForce",
+        NodeCategory::Action,
+        "Closes the gripper slowly until the tactile grip force exceeds a threshold, then holds.",
+        vec![
+            PortSpec::input(
+                "force_n",
+                Float,
+                Some("1.5"),
+                "Tactile grip force to exceed, N.",
+            ),
+            speed("0.01"),
+            PortSpec::input(
+                "min_width_m",
+                Float,
+                Some("0.0"),
+                "Width at which to give up closing, m.",
+            ),
+        ],
+        || Box::new(CloseUntilGripForce::default()),
+    ));
+    lib.add(NodeSpec::leaf("OpenUntilGripForce", NodeCategory::Action,
+        "Opens the gripper slowly until the tactile grip force falls below a threshold, then stops.",
+        vec![
+            PortSpec::input("force_n", Float, Some("0.3"), "Tactile grip force to fall below, N."),
+            speed("0.005"),
+            PortSpec::input("max_width_m", Float, Some("0.03"), "Width at which to give up opening, m."),
+        ],
+        || Box::new(OpenUntilGripForce::default())));
+    lib.add(NodeSpec::leaf(
+        "GripperMoveTo",
+        NodeCategory::Action,
+        "Moves the fingers to a width.",
+        vec![
+            PortSpec::input("width_m", Float, None, "Opening between the fingers, m."),
+            speed("0.05"),
+        ],
+        || Box::new(GripperMoveTo::default()),
+    ));
+}

@@ -1,0 +1,107 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Weaving through a slot (paper, Method, "Weaving through slots"): a reference trajectory
+  brings the held cable above the slot along its axis and moves down; a sudden in-plane
+  torque means the cable hit a wall, so the robot wiggles horizontally (across the slot)
+  while moving down until the torque disappears, then descends straight again. Each
+  wiggle is one retry; the number is bounded.
+-->
+<root BTCPP_format="4">
+  <BehaviorTree ID="slot">
+    <Sequence name="slot">
+      <PlanSlot fixture="{fixture}" above="{above}" down="{down}" wiggle_axis="{wiggle_axis}" descend_m="{descend_m}"/>
+      <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
+      <MoveToPose name="above the slot, along its axis" target="{above}"/>
+      <RetryUntilSuccessful name="descend, wiggling on torque" num_attempts="{max_wiggles}">
+        <Fallback name="descend">
+          <ReactiveSequence name="straight down">
+            <Inverter>
+              <TorqueSpike name="cable hits a wall" sign="any" threshold_nm="{torque_spike_nm}"/>
+            </Inverter>
+            <MoveToPose name="down into the slot" target="{down}" speed_m_per_s="0.01"/>
+          </ReactiveSequence>
+          <ForceFailure>
+            <ReactiveFallback name="wiggle until the torque clears">
+              <Inverter>
+                <TorqueSpike name="torque still there" sign="any" threshold_nm="{torque_clear_nm}"/>
+              </Inverter>
+              <MoveLine name="wiggle down" direction="0;0;-1" distance_m="{wiggle_descent_m}" speed_m_per_s="0.005" wiggle_axis="{wiggle_axis}" wiggle_amplitude_m="{wiggle_amplitude_m}" wiggle_frequency_hz="2"/>
+            </ReactiveFallback>
+          </ForceFailure>
+        </Fallback>
+      </RetryUntilSuccessful>
+      <OpenUntilGripForce name="let go" force_n="{release_force_n}"/>
+      <ReadTcpPose name="hand-off" pose="{end_pose}"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <TreeNodesModel>
+    <Action ID="CloseUntilGripForce">
+      <MetadataFields><Metadata description="Closes the gripper slowly until the tactile grip force exceeds a threshold, then holds."/></MetadataFields>
+      <input_port name="force_n" type="double" default="1.5">Tactile grip force to exceed, N.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.01">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+      <input_port name="min_width_m" type="double" default="0.0">Width at which to give up closing, m.</input_port>
+    </Action>
+    <Action ID="MoveLine">
+      <MetadataFields><Metadata description="Moves the TCP along a straight line from where it is, optionally wiggling sideways."/></MetadataFields>
+      <input_port name="direction" type="Vector3">Direction of travel in B (normalised).</input_port>
+      <input_port name="distance_m" type="double">Length of the line, m.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.02">Linear TCP speed, m/s (capped at the spec&apos;s limit).</input_port>
+      <input_port name="wiggle_axis" type="Vector3" default="0;0;0">Sideways wiggle direction in B (zero: no wiggle).</input_port>
+      <input_port name="wiggle_amplitude_m" type="double" default="0">Wiggle amplitude, m.</input_port>
+      <input_port name="wiggle_frequency_hz" type="double" default="2">Wiggle frequency, Hz (lowered to keep under the speed limit).</input_port>
+      <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
+      <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
+    </Action>
+    <Action ID="MoveToPose">
+      <MetadataFields><Metadata description="Moves the TCP in a straight line to a pose, turning it on the way."/></MetadataFields>
+      <input_port name="target" type="Pose3">TCP pose to reach, in B.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.03">Linear TCP speed, m/s (capped at the spec&apos;s limit).</input_port>
+      <input_port name="angular_speed_rad_per_s" type="double" default="0.3">Angular TCP speed, rad/s (capped at the spec&apos;s limit).</input_port>
+      <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
+      <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
+    </Action>
+    <Action ID="OpenUntilGripForce">
+      <MetadataFields><Metadata description="Opens the gripper slowly until the tactile grip force falls below a threshold, then stops."/></MetadataFields>
+      <input_port name="force_n" type="double" default="0.3">Tactile grip force to fall below, N.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.005">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+      <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
+    </Action>
+    <Action ID="PlanSlot">
+      <MetadataFields><Metadata description="Plans the slot primitive: the reference poses above and down past the slot along its axis, and the wiggle axis."/></MetadataFields>
+      <input_port name="fixture" type="Pose2D">The slot, in B.</input_port>
+      <input_port name="hover_height_m" type="double" default="0.045">TCP height above the slot before descending, m.</input_port>
+      <input_port name="press_height_m" type="double" default="0.012">TCP height at the end of the descent, m.</input_port>
+      <input_port name="beyond_m" type="double" default="0.03">Distance of the TCP past the slot&apos;s far end along its axis, m.</input_port>
+      <output_port name="above" type="Pose3">TCP pose above, aligned with the slot.</output_port>
+      <output_port name="down" type="Pose3">TCP pose at the end of the descent.</output_port>
+      <output_port name="wiggle_axis" type="Vector3">Horizontal axis across the slot, in B.</output_port>
+      <output_port name="descend_m" type="double">Length of the descent, m.</output_port>
+    </Action>
+    <Action ID="ReadTcpPose">
+      <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
+      <output_port name="pose" type="Pose3">The measured TCP pose in B.</output_port>
+    </Action>
+    <Condition ID="TorqueSpike">
+      <MetadataFields><Metadata description="Succeeds while the in-plane torque of the given sign, or its rate, exceeds a threshold."/></MetadataFields>
+      <input_port name="threshold_nm" type="double" default="0.004">Torque, N m.</input_port>
+      <input_port name="rate_threshold_nm_per_s" type="double" default="inf">Torque rate, N m/s (inf: ignore the rate).</input_port>
+      <input_port name="sign" type="std::string" default="any">ccw (positive on screen), cw, or any.</input_port>
+    </Condition>
+    <SubTree ID="slot">
+      <MetadataFields><Metadata description="Weaving: above the slot along its axis, down; on an in-plane torque spike wiggle across the slot while moving down until the torque clears."/></MetadataFields>
+      <input_port name="fixture" type="Pose2D">The slot's pose in B.</input_port>
+      <input_port name="prev_fixture" type="Pose2D">The previous fixture's pose in B.</input_port>
+      <input_port name="next_fixture" type="Pose2D">The next fixture's pose in B.</input_port>
+      <input_port name="start_pose" type="Pose3">TCP pose where the previous primitive ended, in B.</input_port>
+      <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
+      <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force for a firm hold, N.</input_port>
+      <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
+      <input_port name="torque_spike_nm" type="double" default="0.004">In-plane torque that means the cable hit a wall, N m.</input_port>
+      <input_port name="torque_clear_nm" type="double" default="0.002">In-plane torque below which the collision is resolved, N m.</input_port>
+      <input_port name="wiggle_amplitude_m" type="double" default="0.002">Sideways wiggle amplitude, m.</input_port>
+      <input_port name="wiggle_descent_m" type="double" default="0.005">Longest descent while wiggling, m.</input_port>
+      <input_port name="max_wiggles" type="int" default="6">Wiggles before giving up.</input_port>
+    </SubTree>
+  </TreeNodesModel>
+</root>
