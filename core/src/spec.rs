@@ -247,3 +247,82 @@ pub mod success {
     /// Insert: the shell is at least this deep in the receptacle, m.
     pub const INSERT_MIN_DEPTH_M: f64 = 0.010;
 }
+
+/// The simulated Azure Kinect's optics and artefacts beyond the spec's table
+/// (choices; see `sim/README.md`, "Camera").
+pub mod kinect_model {
+    /// Focal length of the pinhole model, px, square pixels (choice: 0.85 m / 425 px
+    /// gives the spec's 2 mm a pixel on the board at the nominal mount; the field of
+    /// view is then 74 x 68 degrees, close to NFOV's 75 x 65).
+    pub const FOCAL_LENGTH_PX: f64 = 425.0;
+    /// Closest range the sensor returns, m (NFOV unbinned operating range).
+    pub const MIN_RANGE_M: f64 = 0.50;
+    /// Farthest range the sensor returns, m.
+    pub const MAX_RANGE_M: f64 = 3.86;
+    /// A pixel whose 4-neighbour differs in depth by more than this sits on a depth
+    /// edge and may become a flying pixel, m.
+    pub const FLYING_PIXEL_EDGE_M: f64 = 0.008;
+    /// Chance that a pixel on a depth edge becomes a flying pixel (its depth and
+    /// colour mixed between the two sides).
+    pub const FLYING_PIXEL_PROBABILITY: f64 = 0.35;
+    /// An outlier's range is the true range times a factor drawn uniformly from
+    /// this interval.
+    pub const OUTLIER_RANGE_FACTOR: (f64, f64) = (0.7, 1.3);
+    /// Colour noise, sRGB levels (one sigma, each channel).
+    pub const COLOUR_NOISE_SIGMA: f64 = 2.0;
+}
+
+/// Shapes of the gripper and arm as the camera sees them (choices: a WSG-50 with
+/// flat fingers on a UR5e wrist; only their occlusion matters).
+pub mod gripper_geometry {
+    /// Finger size in the TCP frame T: along x (width), y (thickness), z (length), m.
+    pub const FINGER_SIZE_M: [f64; 3] = [0.020, 0.008, 0.050];
+    /// Gripper body size in T: x, y (along the closing direction), z, m.
+    pub const BODY_SIZE_M: [f64; 3] = [0.050, 0.146, 0.072];
+    /// Radius of the wrist cylinder above the body, m.
+    pub const WRIST_RADIUS_M: f64 = 0.045;
+    /// Length of the wrist cylinder along T's -z, m.
+    pub const WRIST_LENGTH_M: f64 = 0.130;
+    /// Radius of the capsules standing in for the forearm and upper arm, m.
+    pub const LINK_RADIUS_M: f64 = 0.040;
+    /// The shoulder joint in B, where the upper arm starts, m (UR5e base at R's
+    /// origin, shoulder 0.163 m above it).
+    pub const SHOULDER_IN_BOARD_M: [f64; 3] = [0.30, -0.15, 0.163];
+    /// Height of the elbow above the midpoint of shoulder and wrist, m.
+    pub const ELBOW_RISE_M: f64 = 0.25;
+    /// sRGB colour of fingers and body.
+    pub const GRIPPER_COLOUR: [u8; 3] = [70, 70, 75];
+    /// sRGB colour of the arm's links.
+    pub const ARM_COLOUR: [u8; 3] = [190, 195, 200];
+}
+
+/// The referee's tolerances and windows beyond the spec's success rules
+/// (choices; see `sim/README.md`, "Referee").
+pub mod referee {
+    /// Follow: the grasp point may fall this short of the asked arc length, m.
+    pub const FOLLOW_ARC_TOLERANCE_M: f64 = 0.005;
+    /// Pivot: the cable counts as around the peg where its centreline is within
+    /// this horizontal distance of the shaft axis, m (the cap's radius: the region
+    /// the cap covers).
+    pub const PIVOT_ZONE_RADIUS_M: f64 = 0.012;
+    /// Pivot: the wrap may fall this short of the asked angle, rad (5 degrees).
+    pub const PIVOT_ANGLE_TOLERANCE_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+    /// Whole task: a pivot holds when the cable wraps at least the goal layout's
+    /// wrap angle less this, rad (30 degrees) ...
+    pub const PIVOT_TASK_ANGLE_SLACK_RAD: f64 = 30.0 * std::f64::consts::PI / 180.0;
+    /// ... and never less than this, rad (15 degrees).
+    pub const PIVOT_TASK_MIN_ANGLE_RAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
+    /// Insert: how far a shell corner may stand outside the receptacle's walls
+    /// and still count as inside (the physics' contact tolerance), m.
+    pub const INSERT_WALL_TOLERANCE_M: f64 = 0.0002;
+    /// A fixture counts as achieved once it has held this long without a break, s
+    /// (or when it holds in the last snapshot); losing it afterwards is mode C.
+    pub const HOLD_CONFIRM_S: f64 = 0.5;
+    /// The cable counts as caught on top of a fixture where its centreline lies
+    /// over a solid part of the footprint no lower than the part's top plus the
+    /// cable radius less this, m.
+    pub const SNAG_HEIGHT_TOLERANCE_M: f64 = 0.001;
+    /// Mode D rather than B when the cable's closest approach to a fixture that
+    /// never held exceeds this, m.
+    pub const FAR_FROM_FIXTURE_M: f64 = 0.030;
+}

@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+pub mod camera;
 pub mod gelsight;
 pub mod scenario;
 pub mod snapshot;
