@@ -51,7 +51,8 @@
       <MetadataFields><Metadata description="Closes the gripper slowly until the tactile grip force exceeds a threshold, then holds."/></MetadataFields>
       <input_port name="force_n" type="double" default="1.5">Tactile grip force to exceed, N.</input_port>
       <input_port name="speed_m_per_s" type="double" default="0.01">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
-      <input_port name="min_width_m" type="double" default="0.0">Width at which to give up closing, m.</input_port>
+      <input_port name="grasp_force_n" type="double" default="5.0">Force limit of the gripper&apos;s grasp, N (5 to 80).</input_port>
+      <input_port name="settle_s" type="double" default="0.2">How long to wait for the tactile force once the gripper holds, s.</input_port>
     </Action>
     <Condition ID="ContactLost">
       <MetadataFields><Metadata description="Succeeds when nothing touches the pad (or the contact is smaller than an area)."/></MetadataFields>

@@ -21,4 +21,4 @@ pub use library::{LeafFactory, NodeLibrary, NodeSpec, PortInfo, SkillInfo};
 pub use ports::{PortDirection, PortSpec, PortType, PortValue};
 pub use runtime::Tree;
 pub use status::{NodeCategory, NodeId, NodeStatus, TraceEvent};
-pub use trees::{PRIMITIVES, TreeLibrary};
+pub use trees::{PRIMITIVES, TreeLibrary, refresh_tree_models};

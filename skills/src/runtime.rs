@@ -298,6 +298,12 @@ impl Runtime {
                         }
                         if s == short {
                             c.children[i].reset_bt();
+                            let child = &self.nodes[child_ids[i] as usize];
+                            let detail = format!(
+                                "child {} \"{}\" (node {}) returned {s}",
+                                child.kind, child.name, child_ids[i]
+                            );
+                            return (s, (s == Failure).then_some(detail));
                         }
                         return (s, None);
                     }

@@ -513,3 +513,60 @@ fn check_ports(x: &XNode, ports: &[PortSpec], allow_missing: bool) -> Result<(),
     }
     Ok(())
 }
+
+fn collect_kinds(x: &XNode, out: &mut BTreeSet<String>) {
+    if !x.is_subtree {
+        out.insert(x.kind.clone());
+    }
+    for c in &x.children {
+        collect_kinds(c, out);
+    }
+}
+
+/// Rewrites a tree file's `<TreeNodesModel>` so it declares exactly the custom
+/// leaves its trees use, as `nodes` registers them, keeping its `<SubTree>`
+/// entries as written. Run it after writing a tree or changing a leaf's ports
+/// (the test `regenerate_tree_models` does it for `trees/`).
+pub fn refresh_tree_models(
+    file: &str,
+    text: &str,
+    nodes: &NodeLibrary,
+) -> Result<String, LoadError> {
+    let parsed = parse_file(file, text)?;
+    let mut used = BTreeSet::new();
+    for t in &parsed.trees {
+        collect_kinds(&t.root, &mut used);
+    }
+    let names: Vec<&str> = used
+        .iter()
+        .filter(|n| nodes.get(n).is_some_and(|s| s.needs_model()))
+        .map(String::as_str)
+        .collect();
+    let doc = roxmltree::Document::parse(text)
+        .map_err(|e| LoadError::new(file, e.pos().row, "", K::Xml, e.to_string()))?;
+    let root = doc.root_element();
+    let model = root.children().find(|c| c.has_tag_name("TreeNodesModel"));
+    let mut block = String::from("<TreeNodesModel>\n");
+    block.push_str(&nodes.model_xml(&names));
+    if let Some(model) = model {
+        for entry in model.children().filter(|c| c.has_tag_name("SubTree")) {
+            block.push_str("    ");
+            block.push_str(&text[entry.range()]);
+            block.push('\n');
+        }
+    }
+    block.push_str("  </TreeNodesModel>");
+    Ok(match model {
+        Some(m) => format!(
+            "{}{}{}",
+            &text[..m.range().start],
+            block,
+            &text[m.range().end..]
+        ),
+        None => {
+            let end = root.range().end;
+            let close = text[..end].rfind("</root>").unwrap_or(end);
+            format!("{}  {}\n{}", &text[..close], block, &text[close..])
+        }
+    })
+}

@@ -40,11 +40,14 @@ fn speed(ctx: &LeafCtx<'_>) -> Result<f64, LeafError> {
     Ok(v.min(gripper_spec::MAX_SPEED_M_PER_S))
 }
 
-/// Closes slowly until the grip force GelSight measures exceeds `force_n`, then
-/// stops the fingers (holding).
+/// Closes slowly (a force-limited grasp) until the grip force GelSight measures
+/// exceeds `force_n`, then stops the fingers, which keep their force (holding).
+/// If the gripper holds before the tactile force is seen, the leaf waits
+/// `settle_s` for the tactile data (75 ms latency) before failing.
 #[derive(Default)]
 pub struct CloseUntilGripForce {
     op: Option<Operation>,
+    waited_s: f64,
 }
 
 impl CloseUntilGripForce {
@@ -52,8 +55,10 @@ impl CloseUntilGripForce {
         let threshold: f64 = ctx.input("force_n")?;
         let touch = ctx.tactile()?;
         if touch.normal_force_n > threshold {
-            if self.op.take().is_some() {
-                ctx.rig.gripper.stop()?;
+            if let Some(op) = self.op.take() {
+                if !op.poll().is_done() {
+                    ctx.rig.gripper.stop()?;
+                }
             }
             ctx.set_detail(format!(
                 "grip force {:.2} N > {threshold} N",
@@ -62,34 +67,29 @@ impl CloseUntilGripForce {
             return Ok(NodeStatus::Success);
         }
         let Some(op) = &self.op else {
-            let width: f64 = ctx.input("min_width_m")?;
-            self.op = Some(
-                ctx.rig
-                    .gripper
-                    .move_to(width.max(gripper_spec::MIN_WIDTH_M), speed(ctx)?)?,
-            );
+            let force: f64 = ctx.input("grasp_force_n")?;
+            let force = force.clamp(gripper_spec::MIN_FORCE_N, gripper_spec::MAX_FORCE_N);
+            self.op = Some(ctx.rig.gripper.grasp(force, speed(ctx)?)?);
+            self.waited_s = 0.0;
             return Ok(NodeStatus::Running);
         };
         match finished(op)? {
             None => Ok(NodeStatus::Running),
-            Some(state) => {
+            Some(OpState::Succeeded) => {
+                let settle: f64 = ctx.input("settle_s")?;
+                self.waited_s += ctx.dt_s.max(0.0);
+                if self.waited_s <= settle {
+                    return Ok(NodeStatus::Running);
+                }
                 self.op = None;
-                let width = ctx
-                    .rig
-                    .gripper
-                    .state()
-                    .map(|s| s.width_m)
-                    .unwrap_or(f64::NAN);
                 Err(LeafError::Failed(format!(
-                    "gripper {} at width {:.1} mm with grip force {:.2} N, never above {threshold} N",
-                    if state == OpState::Cancelled {
-                        "was cancelled"
-                    } else {
-                        "closed"
-                    },
-                    width * 1e3,
+                    "gripper holds, but the tactile grip force stayed at {:.2} N, not above {threshold} N",
                     touch.normal_force_n
                 )))
+            }
+            Some(_) => {
+                self.op = None;
+                Err(LeafError::Failed("the grasp was cancelled".into()))
             }
         }
     }
@@ -233,10 +233,16 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             speed("0.01"),
             PortSpec::input(
-                "min_width_m",
+                "grasp_force_n",
                 Float,
-                Some("0.0"),
-                "Width at which to give up closing, m.",
+                Some("5.0"),
+                "Force limit of the gripper's grasp, N (5 to 80).",
+            ),
+            PortSpec::input(
+                "settle_s",
+                Float,
+                Some("0.2"),
+                "How long to wait for the tactile force once the gripper holds, s.",
             ),
         ],
         || Box::new(CloseUntilGripForce::default()),

@@ -1,0 +1,4 @@
+//! The crate's integration tests, one binary with a shared harness.
+
+mod harness;
+mod trees;

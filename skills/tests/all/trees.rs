@@ -1,0 +1,72 @@
+//! Every shipped tree loads; the embedded list matches `trees/`.
+
+use cablebt_skills::{NodeLibrary, PRIMITIVES, TreeLibrary, refresh_tree_models};
+
+use crate::harness::trees_dir;
+
+#[test]
+fn every_file_in_trees_loads() {
+    let nodes = NodeLibrary::standard();
+    let lib = TreeLibrary::load_dir(&trees_dir(), &nodes).unwrap_or_else(|e| panic!("{e}"));
+    for id in lib.tree_ids() {
+        let def = lib.tree_def(&id).unwrap();
+        assert!(def.len() > 1, "tree {id} is empty");
+    }
+    for p in PRIMITIVES {
+        assert!(
+            lib.tree_ids().iter().any(|t| t == p),
+            "primitive {p} missing"
+        );
+    }
+}
+
+#[test]
+fn builtin_list_matches_trees_dir() {
+    let nodes = NodeLibrary::standard();
+    let builtin = TreeLibrary::builtin(&nodes).unwrap();
+    let mut embedded: Vec<String> = builtin
+        .sources()
+        .iter()
+        .map(|(f, _)| f.trim_start_matches("trees/").to_string())
+        .collect();
+    let mut on_disk: Vec<String> = std::fs::read_dir(trees_dir())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".xml"))
+        .collect();
+    embedded.sort();
+    on_disk.sort();
+    assert_eq!(embedded, on_disk, "add new tree files to BUILTIN_TREES");
+    for (file, text) in builtin.sources() {
+        let disk =
+            std::fs::read_to_string(trees_dir().join(file.trim_start_matches("trees/"))).unwrap();
+        assert_eq!(&disk, text, "{file} differs from its embedded copy");
+    }
+}
+
+#[test]
+fn tree_models_are_current() {
+    let nodes = NodeLibrary::standard();
+    for (file, text) in TreeLibrary::builtin(&nodes).unwrap().sources() {
+        let fresh = refresh_tree_models(file, text, &nodes).unwrap();
+        assert!(
+            fresh == *text,
+            "{file}: <TreeNodesModel> is stale; run `cargo test -p cablebt-skills -- --ignored regenerate_tree_models`"
+        );
+    }
+}
+
+/// Rewrites the models of `trees/*.xml` from the node library.
+#[test]
+#[ignore = "rewrites trees/*.xml; run after changing a leaf's ports"]
+fn regenerate_tree_models() {
+    let nodes = NodeLibrary::standard();
+    for entry in std::fs::read_dir(trees_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "xml") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let fresh = refresh_tree_models(&path.display().to_string(), &text, &nodes).unwrap();
+            std::fs::write(&path, fresh).unwrap();
+        }
+    }
+}
