@@ -4,6 +4,7 @@ pub mod footprint;
 pub mod frames;
 pub mod spec;
 pub mod task;
+pub mod taskfile;
 pub mod validate;
 
 pub use task::{Fixture, FixtureType, Pose2D, Task, WrapDirection};
