@@ -326,3 +326,46 @@ pub mod referee {
     /// never held exceeds this, m.
     pub const FAR_FROM_FIXTURE_M: f64 = 0.030;
 }
+
+/// The simulator's physical model where the spec is silent (choices; see
+/// `sim/README.md`, "Model").
+pub mod sim_model {
+    /// Axial stiffness EA of the cable, N (choice: a USB 2.0 cable's copper
+    /// conductors and jacket; 40 N stretches a metre by 2 mm).
+    pub const CABLE_AXIAL_STIFFNESS_N: f64 = 2.0e4;
+    /// Kinetic friction as a fraction of static friction for every pair (choice;
+    /// the spec's drawn coefficient is the static one).
+    pub const KINETIC_OVER_STATIC_FRICTION: f64 = 0.8;
+    /// Stiffness-proportional (Rayleigh) damping of the cable's bending and
+    /// twist, s (choice: the first bending mode of a 0.1 m overhang, about 8 Hz, is
+    /// damped at about a quarter of critical).
+    pub const CABLE_BEND_DAMPING_S: f64 = 0.01;
+    /// Damping of the cable's and plug's absolute motion (air, internal losses), 1/s.
+    pub const AIR_DAMPING_PER_S: f64 = 0.5;
+    /// Radial stiffness of the cable pinched between flat fingers, N/m (choice:
+    /// 40 N squeezes it by 0.2 mm).
+    pub const CABLE_PINCH_STIFFNESS_N_PER_M: f64 = 2.0e5;
+    /// Bending stiffness of the joint between the cable and the plug's
+    /// overmould (strain relief), N m/rad, about each axis; twist likewise.
+    pub const PLUG_JOINT_STIFFNESS_NM_PER_RAD: f64 = 0.02;
+    /// Fraction of the plug's mass in its metal shell (the rest in the overmould).
+    pub const PLUG_SHELL_MASS_FRACTION: f64 = 0.4;
+    /// Stiffness of the arm's contact with rigid things (board, fixtures) through
+    /// the fingers, N/m (choice: the protective stop trips at 0.5 mm).
+    pub const ARM_CONTACT_STIFFNESS_N_PER_M: f64 = 1.0e5;
+    /// Time constant of the arm's tracking of streamed targets, s (servoL-like).
+    pub const ARM_TRACKING_TIME_CONSTANT_S: f64 = 0.03;
+    /// Admittance of the arm's compliant axes in force mode, m/s per N and rad/s
+    /// per N m.
+    pub const ARM_FORCE_MODE_ADMITTANCE: [f64; 2] = [0.005, 0.2];
+    /// Correlation time of the arm's repeatability error, s (an
+    /// Ornstein-Uhlenbeck drift with the spec's sigma).
+    pub const ARM_REPEATABILITY_CORRELATION_S: f64 = 1.0;
+    /// Time the gripper takes to build its grip force once the fingers touch, s.
+    pub const GRIPPER_FORCE_RISE_S: f64 = 0.02;
+    /// Gel pad on the finger at T's +y: centre along T's z, m (the pad covers the
+    /// last 15 mm of the finger, whose tip is at T's z = 0).
+    pub const PAD_CENTRE_Z_IN_TCP_M: f64 = -0.0075;
+    /// Pad size along P's x (T's x) and P's y (T's z), m.
+    pub const PAD_SIZE_M: [f64; 2] = [0.020, 0.015];
+}

@@ -1,9 +1,15 @@
 #![doc = include_str!("../README.md")]
 
+pub mod arm;
+pub mod cable;
 pub mod camera;
+pub mod contacts;
 pub mod gelsight;
+pub mod gripper;
 pub mod scenario;
 pub mod snapshot;
+pub mod statics;
+pub mod world;
 
 pub use snapshot::{
     CableParams, PadContact, PadContactPoint, PlacedFixture, Scenario, WorldSnapshot,

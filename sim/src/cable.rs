@@ -1,0 +1,812 @@
+//! The cable: a discrete Cosserat rod (positions and quaternions) and the plug
+//! at its free end, with the rod's own constraints.
+//!
+//! Data are laid out as structures of arrays, one entry a node (positions,
+//! velocities) or a segment (orientations). Node `k` sits between segments
+//! `k - 1` and `k`; segment `j` joins nodes `j` and `j + 1` and carries the
+//! material frame `q[j]` whose third axis d3 is the segment's tangent at rest.
+//!
+//! Constraints (XPBD with small steps: one projection a substep, multipliers
+//! reset every substep, Macklin et al. 2019):
+//! - **stretch**, `|x[j+1] - x[j]| - l = 0` with compliance `l / EA`, solved
+//!   exactly along the whole chain by one Newton step of a tridiagonal system
+//!   a substep ([`Cable::solve_stretch`]);
+//! - **shear**, the part of `x[j+1] - x[j]` normal to d3 vanishes (Kugelstadt and
+//!   Schoemer 2018, rotation-vector form), Gauss-Seidel;
+//! - **bend and twist**, the Darboux vector `2 Im(q[j]^-1 q[j+1])` (rotation from
+//!   one frame to the next, in frame j) equals its rest value with compliance
+//!   `l / EI` about d1 and d2 and `l / GJ` about d3 and stiffness-proportional
+//!   damping, Gauss-Seidel;
+//! - the **clamp** holds node 0 and a fixed frame before segment 0; the **plug** is
+//!   a rigid body whose rear face centre *is* the last node, joined to the last
+//!   segment by a stiff bend-twist joint.
+//!
+//! Every node has a [`Mobility`] for the substep: free, fixed (clamped,
+//! asleep, or stuck in the grip: moved by something else; constraints meet it as
+//! infinitely heavy and record the force they would exert on it in
+//! [`Cable::reaction`]), or free only in a plane (sliding between the fingers).
+
+use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
+
+use cablebt_core::spec;
+
+/// How a node may move during a substep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mobility {
+    /// Moves under its inertia and the constraints.
+    Free,
+    /// Moved only by its owner (clamp, grip, sleep); constraints record their
+    /// reaction on it instead.
+    Fixed,
+    /// Moves freely in the plane normal to the vector (pinched between fingers,
+    /// sliding); constraints record the normal part of their reaction.
+    Plane(Vector3<f64>),
+}
+
+/// The plug: a rigid body made of the shell and overmould boxes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plug {
+    /// Centre of mass in B, m.
+    pub com: Vector3<f64>,
+    /// Centre of mass at the start of the substep.
+    pub com_prev: Vector3<f64>,
+    /// Orientation of the shell frame S in B.
+    pub rot: UnitQuaternion<f64>,
+    /// Orientation at the start of the substep.
+    pub rot_prev: UnitQuaternion<f64>,
+    /// Linear velocity, m/s.
+    pub vel: Vector3<f64>,
+    /// Angular velocity in B, rad/s.
+    pub omega: Vector3<f64>,
+    /// Inverse mass, 1/kg.
+    pub inv_mass: f64,
+    /// Inverse inertia about the centre of mass in S's axes (diagonal), 1/(kg m^2).
+    pub inv_inertia_body: Vector3<f64>,
+    /// Inertia about the centre of mass in S's axes (diagonal), kg m^2.
+    pub inertia_body: Vector3<f64>,
+    /// Centre of mass in S, m.
+    pub com_in_shell: Vector3<f64>,
+    /// Where the cable joins the plug (the overmould's rear face centre), in S, m.
+    pub attach_in_shell: Vector3<f64>,
+    /// Rest rotation from the last segment's frame to S.
+    pub joint_rest: UnitQuaternion<f64>,
+    /// Whether the plug moves (false: held still, e.g. asleep).
+    pub awake: bool,
+}
+
+impl Plug {
+    /// A plug whose shell frame is `shell_in_board`.
+    pub fn new(shell_in_board: nalgebra::Isometry3<f64>) -> Plug {
+        let [sx, sy, sl] = spec::plug::SHELL_SIZE_M;
+        let [ox, oy, ol] = spec::plug::OVERMOULD_SIZE_M;
+        let m = spec::plug::MASS_KG;
+        let fs = spec::sim_model::PLUG_SHELL_MASS_FRACTION;
+        let (ms, mo) = (fs * m, (1.0 - fs) * m);
+        let zs = -0.5 * sl;
+        let zo = -sl - 0.5 * ol;
+        let zc = (ms * zs + mo * zo) / m;
+        let box_inertia = |mass: f64, a: f64, b: f64, c: f64, dz: f64| {
+            Vector3::new(
+                mass * (b * b + c * c) / 12.0 + mass * dz * dz,
+                mass * (a * a + c * c) / 12.0 + mass * dz * dz,
+                mass * (a * a + b * b) / 12.0,
+            )
+        };
+        let inertia = box_inertia(ms, sx, sy, sl, zs - zc) + box_inertia(mo, ox, oy, ol, zo - zc);
+        let com_in_shell = Vector3::new(0.0, 0.0, zc);
+        let com = shell_in_board.translation.vector + shell_in_board.rotation * com_in_shell;
+        Plug {
+            com,
+            com_prev: com,
+            rot: shell_in_board.rotation,
+            rot_prev: shell_in_board.rotation,
+            vel: Vector3::zeros(),
+            omega: Vector3::zeros(),
+            inv_mass: 1.0 / m,
+            inv_inertia_body: inertia.map(|i| 1.0 / i),
+            inertia_body: inertia,
+            com_in_shell,
+            attach_in_shell: Vector3::new(0.0, 0.0, -sl - ol),
+            joint_rest: UnitQuaternion::identity(),
+            awake: true,
+        }
+    }
+
+    /// The shell frame S in B.
+    pub fn shell_in_board(&self) -> nalgebra::Isometry3<f64> {
+        nalgebra::Isometry3::from_parts((self.com - self.rot * self.com_in_shell).into(), self.rot)
+    }
+
+    /// A point given in S, in B.
+    pub fn point(&self, in_shell: &Vector3<f64>) -> Vector3<f64> {
+        self.com + self.rot * (in_shell - self.com_in_shell)
+    }
+
+    /// The attachment point in B.
+    pub fn attach(&self) -> Vector3<f64> {
+        self.point(&self.attach_in_shell)
+    }
+
+    /// World inverse inertia applied to a vector.
+    pub fn inv_inertia_mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let local = self.rot.inverse_transform_vector(v);
+        self.rot * local.component_mul(&self.inv_inertia_body)
+    }
+
+    /// World inverse inertia matrix.
+    pub fn inv_inertia_world(&self) -> Matrix3<f64> {
+        let r = self.rot.to_rotation_matrix();
+        r.matrix() * Matrix3::from_diagonal(&self.inv_inertia_body) * r.matrix().transpose()
+    }
+
+    /// Generalised inverse mass at world point `p` along unit `n`.
+    pub fn inv_mass_at(&self, p: &Vector3<f64>, n: &Vector3<f64>) -> f64 {
+        if !self.awake {
+            return 0.0;
+        }
+        let rn = (p - self.com).cross(n);
+        self.inv_mass + rn.dot(&self.inv_inertia_mul(&rn))
+    }
+
+    /// Applies a positional impulse `impulse` (kg m) at world point `p`.
+    pub fn apply_at(&mut self, p: &Vector3<f64>, impulse: &Vector3<f64>) {
+        if !self.awake {
+            return;
+        }
+        let dtheta = self.inv_inertia_mul(&(p - self.com).cross(impulse));
+        self.com += impulse * self.inv_mass;
+        self.rotate(&dtheta);
+    }
+
+    /// Rotates by the small world rotation vector `dtheta`.
+    pub fn rotate(&mut self, dtheta: &Vector3<f64>) {
+        self.rot = rotate_by(&self.rot, dtheta);
+    }
+}
+
+/// `q` turned by the small world rotation vector `dtheta` (first order, renormalised).
+#[inline]
+pub fn rotate_by(q: &UnitQuaternion<f64>, dtheta: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let qq = q.quaternion();
+    let w = nalgebra::Quaternion::from_parts(0.0, *dtheta);
+    UnitQuaternion::new_normalize(qq + (w * qq) * 0.5)
+}
+
+/// Angular velocity (world) that turns `from` into `to` in `h` seconds.
+#[inline]
+pub fn angular_velocity(
+    from: &UnitQuaternion<f64>,
+    to: &UnitQuaternion<f64>,
+    h: f64,
+) -> Vector3<f64> {
+    let d = to * from.inverse();
+    let v = d.imag() * (2.0 / h);
+    if d.w < 0.0 { -v } else { v }
+}
+
+/// Rotation vector (first order: twice the imaginary part, sign-fixed) of the
+/// rotation from frame `a` to frame `b`, expressed in frame `a`.
+#[inline]
+pub fn darboux(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let r = a.inverse() * b;
+    let v = r.imag() * 2.0;
+    if r.w < 0.0 { -v } else { v }
+}
+
+/// Largest substep the rotational inertia floor is laid out for, s (1 ms / 8).
+pub const DESIGN_SUBSTEP_S: f64 = 0.001 / 8.0;
+/// Bound on `h^2 / I` against the stiffest bend-twist compliance `l / K`.
+pub const INERTIA_FLOOR_RATIO: f64 = 0.02;
+
+/// The smallest rotational inertia a segment is given, kg m^2.
+///
+/// XPBD with one projection a substep and multipliers reset every substep
+/// realises a compliance of `alpha + h^2 / I` instead of `alpha`; a 4 mm cable's
+/// true segment inertia makes `h^2 / I` as large as `alpha = l / EI`, which would
+/// halve the bending stiffness. The segments' rotational inertia is raised so that
+/// `h^2 / I <= INERTIA_FLOOR_RATIO * l / max(EI, GJ)` at [`DESIGN_SUBSTEP_S`]
+/// (rotary inertia only; the mass and its distribution along the cable are
+/// untouched, so statics and the low bending modes keep their values).
+pub fn rotational_inertia_floor(params: &RodParams) -> f64 {
+    let k = params.bending_stiffness_nm2.max(params.torsional_stiffness_nm2);
+    DESIGN_SUBSTEP_S * DESIGN_SUBSTEP_S * k / (INERTIA_FLOOR_RATIO * params.segment_length_m)
+}
+
+/// The rod's physical parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RodParams {
+    /// Rest length of a segment, m.
+    pub segment_length_m: f64,
+    /// Radius, m.
+    pub radius_m: f64,
+    /// Linear density, kg/m.
+    pub linear_density_kg_per_m: f64,
+    /// Bending stiffness EI, N m^2.
+    pub bending_stiffness_nm2: f64,
+    /// Torsional stiffness GJ, N m^2.
+    pub torsional_stiffness_nm2: f64,
+    /// Axial stiffness EA, N.
+    pub axial_stiffness_n: f64,
+    /// Stiffness-proportional damping of bend and twist, s.
+    pub bend_damping_s: f64,
+}
+
+impl RodParams {
+    /// The spec's cable with bending and torsional stiffness `ei`, `gj`.
+    pub fn cable(ei: f64, gj: f64) -> RodParams {
+        RodParams {
+            segment_length_m: crate::scenario::cable_segment_length_m(),
+            radius_m: 0.5 * spec::cable::DIAMETER_M,
+            linear_density_kg_per_m: spec::cable::LINEAR_DENSITY_KG_PER_M,
+            bending_stiffness_nm2: ei,
+            torsional_stiffness_nm2: gj,
+            axial_stiffness_n: spec::sim_model::CABLE_AXIAL_STIFFNESS_N,
+            bend_damping_s: spec::sim_model::CABLE_BEND_DAMPING_S,
+        }
+    }
+}
+
+/// The cable and its plug.
+#[derive(Debug, Clone)]
+pub struct Cable {
+    /// Parameters.
+    pub params: RodParams,
+    /// Node positions in B, m (segments + 1).
+    pub x: Vec<Vector3<f64>>,
+    /// Node positions at the start of the substep.
+    pub x_prev: Vec<Vector3<f64>>,
+    /// Node velocities, m/s.
+    pub v: Vec<Vector3<f64>>,
+    /// Node mobility for the substep.
+    pub mobility: Vec<Mobility>,
+    /// Positional impulses the constraints would have applied to fixed nodes
+    /// (and the normal part on plane nodes) during the current substep, kg m.
+    pub reaction: Vec<Vector3<f64>>,
+    /// Segment material frames in B.
+    pub q: Vec<UnitQuaternion<f64>>,
+    /// Frames at the start of the substep.
+    pub q_prev: Vec<UnitQuaternion<f64>>,
+    /// Segment angular velocities in B, rad/s.
+    pub omega: Vec<Vector3<f64>>,
+    /// Whether a segment's frame is held (both its nodes fixed).
+    pub q_fixed: Vec<bool>,
+    /// The clamp's frame before segment 0, if node 0 is clamped.
+    pub clamp_frame: Option<UnitQuaternion<f64>>,
+    /// The plug at the last node, if any.
+    pub plug: Option<Plug>,
+    /// Inverse mass of an inner node, 1/kg.
+    pub node_inv_mass: f64,
+    /// Inverse mass of an end node (half a segment), 1/kg.
+    pub end_inv_mass: f64,
+    /// Inverse (isotropic) rotational inertia of a segment, 1/(kg m^2).
+    pub seg_inv_inertia: f64,
+    stretch_scratch: StretchScratch,
+}
+
+#[derive(Debug, Clone, Default)]
+struct StretchScratch {
+    n: Vec<Vector3<f64>>,
+    c: Vec<f64>,
+    diag: Vec<f64>,
+    upper: Vec<f64>,
+    rhs: Vec<f64>,
+    active: Vec<bool>,
+}
+
+/// Material frames along a polyline by parallel transport, starting from `d1`
+/// (made normal to the first tangent).
+pub fn transported_frames(
+    points: &[Vector3<f64>],
+    first_d1: &Vector3<f64>,
+) -> Vec<UnitQuaternion<f64>> {
+    let mut frames = Vec::with_capacity(points.len().saturating_sub(1));
+    let mut prev_t: Option<Vector3<f64>> = None;
+    let mut d1 = *first_d1;
+    for w in points.windows(2) {
+        let t = (w[1] - w[0]).normalize();
+        if let Some(pt) = prev_t {
+            if let Some(rot) = UnitQuaternion::rotation_between(&pt, &t) {
+                d1 = rot * d1;
+            }
+        }
+        d1 = (d1 - t * d1.dot(&t)).normalize();
+        let d2 = t.cross(&d1);
+        let m = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[d1, d2, t]));
+        frames.push(UnitQuaternion::from_rotation_matrix(&m));
+        prev_t = Some(t);
+    }
+    frames
+}
+
+impl Cable {
+    /// A cable through `points` (one a node, equally spaced at the segment
+    /// length), with material frames transported from `first_d1`; node 0 clamped
+    /// to `clamp_frame` if given; a plug at the end if `with_plug`, lying along
+    /// the last segment with its thickness along the last frame's d1.
+    pub fn new(
+        params: RodParams,
+        points: &[Point3<f64>],
+        first_d1: &Vector3<f64>,
+        clamp_frame: Option<UnitQuaternion<f64>>,
+        with_plug: bool,
+    ) -> Cable {
+        let x: Vec<Vector3<f64>> = points.iter().map(|p| p.coords).collect();
+        let n_nodes = x.len();
+        let n_seg = n_nodes - 1;
+        let l = params.segment_length_m;
+        let seg_mass = params.linear_density_kg_per_m * l;
+        let r = params.radius_m;
+        let seg_inertia = seg_mass * (3.0 * r * r + l * l) / 12.0;
+        let seg_inertia = seg_inertia.max(rotational_inertia_floor(&params));
+        let q = transported_frames(&x, first_d1);
+        let mut mobility = vec![Mobility::Free; n_nodes];
+        if clamp_frame.is_some() {
+            mobility[0] = Mobility::Fixed;
+        }
+        let plug = if with_plug {
+            let last = q[n_seg - 1];
+            // S: z along d3, y along d1, x = y x z = -d2.
+            let d1 = last * Vector3::x();
+            let d2 = last * Vector3::y();
+            let d3 = last * Vector3::z();
+            let m =
+                nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[-d2, d1, d3]));
+            let rot = UnitQuaternion::from_rotation_matrix(&m);
+            let [_, _, sl] = spec::plug::SHELL_SIZE_M;
+            let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+            let tip = x[n_seg] + d3 * (sl + ol);
+            let mut plug = Plug::new(nalgebra::Isometry3::from_parts(tip.into(), rot));
+            plug.joint_rest = last.inverse() * rot;
+            Some(plug)
+        } else {
+            None
+        };
+        Cable {
+            params,
+            x_prev: x.clone(),
+            v: vec![Vector3::zeros(); n_nodes],
+            reaction: vec![Vector3::zeros(); n_nodes],
+            x,
+            mobility,
+            q_prev: q.clone(),
+            omega: vec![Vector3::zeros(); n_seg],
+            q_fixed: vec![false; n_seg],
+            q,
+            clamp_frame,
+            plug,
+            node_inv_mass: 1.0 / seg_mass,
+            end_inv_mass: 2.0 / seg_mass,
+            seg_inv_inertia: 1.0 / seg_inertia,
+            stretch_scratch: StretchScratch::default(),
+        }
+    }
+
+    /// Number of segments.
+    pub fn segments(&self) -> usize {
+        self.q.len()
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether node `k` is the plug's attachment (moved through the plug).
+    #[inline]
+    pub fn is_plug_node(&self, k: usize) -> bool {
+        k + 1 == self.x.len() && self.plug.is_some()
+    }
+
+    #[inline]
+    fn base_inv_mass(&self, k: usize) -> f64 {
+        if k == 0 || k + 1 == self.x.len() {
+            self.end_inv_mass
+        } else {
+            self.node_inv_mass
+        }
+    }
+
+    /// Generalised inverse mass of node `k` along unit `n`.
+    #[inline]
+    pub fn inv_mass_along(&self, k: usize, n: &Vector3<f64>) -> f64 {
+        if self.is_plug_node(k) {
+            return match &self.plug {
+                Some(p) => p.inv_mass_at(&self.x[k], n),
+                None => 0.0,
+            };
+        }
+        match self.mobility[k] {
+            Mobility::Free => self.base_inv_mass(k),
+            Mobility::Fixed => 0.0,
+            Mobility::Plane(m) => {
+                let d = n.dot(&m);
+                self.base_inv_mass(k) * (1.0 - d * d).max(0.0)
+            }
+        }
+    }
+
+    /// Node `k`'s inverse mass matrix applied to `v`.
+    #[inline]
+    fn inv_mass_mul(&self, k: usize, v: &Vector3<f64>) -> Vector3<f64> {
+        if self.is_plug_node(k) {
+            return match &self.plug {
+                Some(p) if p.awake => {
+                    let r = self.x[k] - p.com;
+                    v * p.inv_mass - r.cross(&p.inv_inertia_mul(&r.cross(v)))
+                }
+                _ => Vector3::zeros(),
+            };
+        }
+        match self.mobility[k] {
+            Mobility::Free => v * self.base_inv_mass(k),
+            Mobility::Fixed => Vector3::zeros(),
+            Mobility::Plane(m) => (v - m * v.dot(&m)) * self.base_inv_mass(k),
+        }
+    }
+
+    /// Applies the positional impulse `p` (kg m) to node `k`, recording what a
+    /// fixed node (or a plane node's normal direction) does not take.
+    #[inline]
+    pub fn apply(&mut self, k: usize, p: &Vector3<f64>) {
+        if self.is_plug_node(k) {
+            if let Some(plug) = &mut self.plug {
+                if plug.awake {
+                    let at = self.x[k];
+                    plug.apply_at(&at, p);
+                    self.x[k] = plug.attach();
+                } else {
+                    self.reaction[k] += p;
+                }
+            }
+            return;
+        }
+        match self.mobility[k] {
+            Mobility::Free => {
+                let w = self.base_inv_mass(k);
+                self.x[k] += p * w;
+            }
+            Mobility::Fixed => self.reaction[k] += p,
+            Mobility::Plane(m) => {
+                let w = self.base_inv_mass(k);
+                let pn = m * p.dot(&m);
+                self.reaction[k] += pn;
+                self.x[k] += (p - pn) * w;
+            }
+        }
+    }
+
+    /// Predicts positions and orientations for a substep of `h` seconds under
+    /// `gravity`; fixed nodes stay (their owner moves them).
+    pub fn predict(&mut self, h: f64, gravity: &Vector3<f64>, damping_per_s: f64) {
+        let keep = 1.0 / (1.0 + damping_per_s * h);
+        let n = self.x.len();
+        for k in 0..n {
+            self.x_prev[k] = self.x[k];
+            self.reaction[k] = Vector3::zeros();
+            if self.is_plug_node(k) {
+                continue;
+            }
+            match self.mobility[k] {
+                Mobility::Fixed => self.v[k] = Vector3::zeros(),
+                Mobility::Free => {
+                    self.v[k] = (self.v[k] + gravity * h) * keep;
+                    self.x[k] += self.v[k] * h;
+                }
+                Mobility::Plane(m) => {
+                    let v = (self.v[k] + gravity * h) * keep;
+                    self.v[k] = v - m * v.dot(&m);
+                    self.x[k] += self.v[k] * h;
+                }
+            }
+        }
+        for j in 0..self.q.len() {
+            self.q_prev[j] = self.q[j];
+            if self.q_fixed[j] {
+                self.omega[j] = Vector3::zeros();
+                continue;
+            }
+            self.omega[j] *= keep;
+            self.q[j] = rotate_by(&self.q[j], &(self.omega[j] * h));
+        }
+        if let Some(p) = &mut self.plug {
+            p.com_prev = p.com;
+            p.rot_prev = p.rot;
+            if p.awake {
+                p.vel = (p.vel + gravity * h) * keep;
+                // Gyroscopic term of the rigid body, explicit.
+                let local_w = p.rot.inverse_transform_vector(&p.omega);
+                let l = local_w.component_mul(&p.inertia_body);
+                let torque = -local_w.cross(&l);
+                let local_w = local_w + torque.component_mul(&p.inv_inertia_body) * h;
+                p.omega = p.rot * local_w * keep;
+                p.com += p.vel * h;
+                let w = p.omega * h;
+                p.rot = rotate_by(&p.rot, &w);
+            }
+            let k = n - 1;
+            self.x[k] = p.attach();
+        }
+    }
+
+    /// Updates velocities from the substep's motion and stores the damping reference.
+    pub fn update_velocities(&mut self, h: f64) {
+        let inv_h = 1.0 / h;
+        for k in 0..self.x.len() {
+            self.v[k] = match self.mobility[k] {
+                Mobility::Fixed => Vector3::zeros(),
+                _ => (self.x[k] - self.x_prev[k]) * inv_h,
+            };
+        }
+        for j in 0..self.q.len() {
+            self.omega[j] = if self.q_fixed[j] {
+                Vector3::zeros()
+            } else {
+                angular_velocity(&self.q_prev[j], &self.q[j], h)
+            };
+        }
+        if let Some(p) = &mut self.plug {
+            if p.awake {
+                p.vel = (p.com - p.com_prev) * inv_h;
+                p.omega = angular_velocity(&p.rot_prev, &p.rot, h);
+            } else {
+                p.vel = Vector3::zeros();
+                p.omega = Vector3::zeros();
+            }
+        }
+        self.damp_bending(h);
+    }
+
+    /// Velocity-level Rayleigh damping of bend and twist. Bending: the rate at
+    /// which neighbouring segments turn against each other, measured from the node
+    /// velocities, meets a viscous torque `beta * EI / l`, applied implicitly as
+    /// node impulses; twist: the relative spin of neighbouring frames about d3
+    /// meets `beta * GJ / l`. Nothing moves at rest, so every static equilibrium
+    /// stays where it is.
+    fn damp_bending(&mut self, h: f64) {
+        let l = self.params.segment_length_m;
+        let beta = self.params.bend_damping_s;
+        if beta <= 0.0 {
+            return;
+        }
+        let c_bend = beta * self.params.bending_stiffness_nm2 / l;
+        let c_twist = beta * self.params.torsional_stiffness_nm2 / l;
+        let n_seg = self.q.len();
+        let w_of = |c: &Cable, k: usize| match c.mobility[k] {
+            Mobility::Free if !c.is_plug_node(k) => c.base_inv_mass(k),
+            _ => 0.0,
+        };
+        for j in 0..n_seg.saturating_sub(1) {
+            let (w0, w1, w2) = (w_of(self, j), w_of(self, j + 1), w_of(self, j + 2));
+            let wsum = (w0 + 4.0 * w1 + w2) / (l * l);
+            if wsum > 0.0 {
+                let ea = (self.x[j + 1] - self.x[j]) / l;
+                let eb = (self.x[j + 2] - self.x[j + 1]) / l;
+                let wa = ea.cross(&(self.v[j + 1] - self.v[j])) / l;
+                let wb = eb.cross(&(self.v[j + 2] - self.v[j + 1])) / l;
+                let dw = wb - wa;
+                let torque_impulse = dw * (-c_bend * h / (1.0 + c_bend * h * wsum));
+                let ua = torque_impulse.cross(&ea) / l;
+                let ub = torque_impulse.cross(&eb) / l;
+                self.v[j] += ua * w0;
+                self.v[j + 1] -= (ua + ub) * w1;
+                self.v[j + 2] += ub * w2;
+            }
+            let (qa, qb) = (self.seg_w(j), self.seg_w(j + 1));
+            let qsum = qa + qb;
+            if qsum > 0.0 {
+                let d3 = self.q[j] * Vector3::z();
+                let dw = self.omega[j + 1] - self.omega[j];
+                let spin = d3 * dw.dot(&d3);
+                let turn = dw - spin;
+                let impulse = spin * (c_twist * h / (1.0 + c_twist * h * qsum))
+                    + turn * (c_bend * h / (1.0 + c_bend * h * qsum));
+                self.omega[j] += impulse * qa;
+                self.omega[j + 1] -= impulse * qb;
+            }
+        }
+    }
+
+    #[inline]
+    fn seg_w(&self, j: usize) -> f64 {
+        if self.q_fixed[j] {
+            0.0
+        } else {
+            self.seg_inv_inertia
+        }
+    }
+
+    /// Projects every shear constraint once (Gauss-Seidel, zero compliance).
+    pub fn solve_shear(&mut self) {
+        let l = self.params.segment_length_m;
+        for j in 0..self.q.len() {
+            let wq = self.seg_w(j);
+            let d3 = self.q[j] * Vector3::z();
+            let e = self.x[j + 1] - self.x[j];
+            let cp = e - d3 * e.dot(&d3);
+            let mag = cp.norm();
+            if mag < 1e-13 {
+                continue;
+            }
+            let u = cp / mag;
+            let wsum = self.inv_mass_along(j, &u) + self.inv_mass_along(j + 1, &u) + wq * l * l;
+            if wsum <= 0.0 {
+                // Both nodes and the frame held: record the reaction only.
+                continue;
+            }
+            let dl = -mag / wsum;
+            let p = u * dl;
+            self.apply(j + 1, &p);
+            self.apply(j, &(-p));
+            if wq > 0.0 {
+                let dtheta = d3.cross(&u) * (-wq * l * dl);
+                self.q[j] = rotate_by(&self.q[j], &dtheta);
+            }
+        }
+    }
+
+    /// Projects every bend-twist constraint once (Gauss-Seidel), including the
+    /// clamp and the plug joint. `h` is the substep.
+    pub fn solve_bend_twist(&mut self, h: f64) {
+        let l = self.params.segment_length_m;
+        let ei = self.params.bending_stiffness_nm2;
+        let gj = self.params.torsional_stiffness_nm2;
+        let alpha = Vector3::new(l / ei, l / ei, l / gj);
+        let h2 = h * h;
+        let n_seg = self.q.len();
+        if let Some(clamp) = self.clamp_frame {
+            let w1 = self.seg_w(0);
+            if w1 > 0.0 {
+                // The clamp holds the cable up to node 0: this joint bends over
+                // half a segment, so half the compliance.
+                let c = darboux(&clamp, &self.q[0]);
+                let dl = bend_multiplier(&c, &(alpha * 0.5), h2, w1);
+                let dtheta = clamp * dl * w1;
+                self.q[0] = rotate_by(&self.q[0], &dtheta);
+            }
+        }
+        for j in 0..n_seg.saturating_sub(1) {
+            let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
+            let wsum = wa + wb;
+            if wsum <= 0.0 {
+                continue;
+            }
+            let c = darboux(&self.q[j], &self.q[j + 1]);
+            let dl = bend_multiplier(&c, &alpha, h2, wsum);
+            let dl_world = self.q[j] * dl;
+            if wa > 0.0 {
+                self.q[j] = rotate_by(&self.q[j], &(-dl_world * wa));
+            }
+            if wb > 0.0 {
+                self.q[j + 1] = rotate_by(&self.q[j + 1], &(dl_world * wb));
+            }
+        }
+        if n_seg > 0 {
+            let last = n_seg - 1;
+            let wa = self.seg_w(last);
+            if let Some(p) = &mut self.plug {
+                let joint_k = spec::sim_model::PLUG_JOINT_STIFFNESS_NM_PER_RAD;
+                let a = Vector3::repeat(1.0 / joint_k);
+                let target = p.rot * p.joint_rest.inverse();
+                let c = darboux(&self.q[last], &target);
+                // Per axis of the last frame: the plug's inverse inertia about it.
+                let mut dl = Vector3::zeros();
+                for axis in 0..3 {
+                    let a_world = self.q[last] * Vector3::ith(axis, 1.0);
+                    let wp = if p.awake {
+                        a_world.dot(&p.inv_inertia_mul(&a_world))
+                    } else {
+                        0.0
+                    };
+                    let wsum = wa + wp;
+                    if wsum <= 0.0 {
+                        continue;
+                    }
+                    dl[axis] = -c[axis] / (wsum + a[axis] / h2);
+                }
+                let dl_world = self.q[last] * dl;
+                if wa > 0.0 {
+                    self.q[last] = rotate_by(&self.q[last], &(-dl_world * wa));
+                }
+                if p.awake {
+                    let dtheta = p.inv_inertia_mul(&dl_world);
+                    p.rotate(&dtheta);
+                    self.x[n_seg] = p.attach();
+                }
+            }
+        }
+    }
+
+    /// One Newton step of every stretch constraint at once: a tridiagonal solve
+    /// along the chain (Thomas algorithm). Chains split at fixed nodes.
+    pub fn solve_stretch(&mut self, h: f64) {
+        let n_seg = self.q.len();
+        let l = self.params.segment_length_m;
+        let alpha_t = l / self.params.axial_stiffness_n / (h * h);
+        let mut s = std::mem::take(&mut self.stretch_scratch);
+        s.n.resize(n_seg, Vector3::zeros());
+        s.c.resize(n_seg, 0.0);
+        s.diag.resize(n_seg, 0.0);
+        s.upper.resize(n_seg, 0.0);
+        s.rhs.resize(n_seg, 0.0);
+        s.active.resize(n_seg, false);
+        for j in 0..n_seg {
+            let e = self.x[j + 1] - self.x[j];
+            let len = e.norm();
+            s.n[j] = if len > 1e-13 {
+                e / len
+            } else {
+                self.q[j] * Vector3::z()
+            };
+            s.c[j] = len - l;
+        }
+        // Forward elimination.
+        let mut prev_active = false;
+        for j in 0..n_seg {
+            let nj = s.n[j];
+            let wa_n = self.inv_mass_mul(j, &nj);
+            let wb_n = self.inv_mass_mul(j + 1, &nj);
+            let mut diag = nj.dot(&wa_n) + nj.dot(&wb_n);
+            let active = diag > 0.0;
+            s.active[j] = active;
+            if !active {
+                s.diag[j] = 1.0;
+                s.upper[j] = 0.0;
+                s.rhs[j] = 0.0;
+                prev_active = false;
+                continue;
+            }
+            diag += alpha_t;
+            let mut rhs = -s.c[j];
+            if j > 0 && prev_active {
+                // Coupling with j - 1 through node j.
+                let lower = -s.n[j - 1].dot(&wa_n);
+                let m = lower / s.diag[j - 1];
+                diag -= m * s.upper[j - 1];
+                rhs -= m * s.rhs[j - 1];
+            }
+            let upper = if j + 1 < n_seg {
+                -s.n[j + 1].dot(&wb_n)
+            } else {
+                0.0
+            };
+            s.diag[j] = diag;
+            s.upper[j] = upper;
+            s.rhs[j] = rhs;
+            prev_active = true;
+        }
+        // Back substitution: rhs becomes the multiplier.
+        for j in (0..n_seg).rev() {
+            if !s.active[j] {
+                s.rhs[j] = 0.0;
+                continue;
+            }
+            let next = if j + 1 < n_seg && s.active[j + 1] {
+                s.upper[j] * s.rhs[j + 1]
+            } else {
+                0.0
+            };
+            s.rhs[j] = (s.rhs[j] - next) / s.diag[j];
+        }
+        // Apply: node k gets n[k-1] dl[k-1] - n[k] dl[k].
+        for k in 0..self.x.len() {
+            let mut p = Vector3::zeros();
+            if k > 0 {
+                p += s.n[k - 1] * s.rhs[k - 1];
+            }
+            if k < n_seg {
+                p -= s.n[k] * s.rhs[k];
+            }
+            self.apply(k, &p);
+        }
+        self.stretch_scratch = s;
+    }
+}
+
+#[inline]
+fn bend_multiplier(c: &Vector3<f64>, alpha: &Vector3<f64>, h2: f64, wsum: f64) -> Vector3<f64> {
+    Vector3::new(
+        -c.x / (wsum + alpha.x / h2),
+        -c.y / (wsum + alpha.y / h2),
+        -c.z / (wsum + alpha.z / h2),
+    )
+}

@@ -1,0 +1,510 @@
+//! Contacts of the cable and the plug with the static world and the fingers,
+//! with Coulomb friction.
+//!
+//! Detection runs once a step (parry3d queries with a prediction margin
+//! covering the step's motion) and keeps, per contact, the point and normal on
+//! the other body in that body's frame; every substep re-measures the gap along
+//! that normal from the current positions (Mueller et al. 2020). Only pairs whose
+//! bounding boxes overlap are queried: fixtures first by their joint box, then
+//! shape by shape.
+//!
+//! The board's top face is a plane; a node over the plate (at least a radius in
+//! from its edges) meets it exactly where a capsule would, so those contacts are
+//! made per node without a query. Segments near or beyond the plate's edges are
+//! queried against the plate like any other shape.
+//!
+//! The solve is position-based: the normal correction `dl_n` removes the
+//! penetration; friction then compares the tangential slip of the contact point
+//! during the substep with the static cone `mu_s dl_n`: inside it the slip is
+//! undone (sticking), outside it a kinetic correction `mu_k dl_n` opposes it
+//! (Macklin et al. 2014). Both are impulses, so force = impulse / h^2.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape};
+
+use crate::cable::Cable;
+use crate::statics::{Owner, Statics};
+
+/// Which part of the cable a contact acts on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Body {
+    /// A node (its sphere of the cable's radius).
+    Node(usize),
+    /// A point along segment `j` at parameter `t` in [0, 1] (capsule).
+    Segment {
+        /// Segment index.
+        j: usize,
+        /// Where along it.
+        t: f64,
+    },
+    /// A point of the plug, in its shell frame S.
+    Plug(Vector3<f64>),
+}
+
+/// What the cable or plug touches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Other {
+    /// A static shape, by index in [`Statics::shapes`].
+    Static(usize),
+    /// A finger: 0 carries the gel pad (at T's +y), 1 the other.
+    Finger(usize),
+}
+
+/// One contact point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// The cable part.
+    pub body: Body,
+    /// What it touches.
+    pub other: Other,
+    /// The touching point on the other body, in that body's frame (B for static).
+    pub point_other: Vector3<f64>,
+    /// The normal out of the other body toward the cable, in that body's frame.
+    pub normal_other: Vector3<f64>,
+    /// Static friction coefficient.
+    pub mu_static: f64,
+    /// Kinetic friction coefficient.
+    pub mu_kinetic: f64,
+    /// Normal impulse summed over the step, kg m / s... as positional impulse, kg m.
+    pub impulse_normal: f64,
+    /// Friction impulse on the cable summed over the step, in B, kg m.
+    pub impulse_friction: Vector3<f64>,
+}
+
+/// Friction coefficients of the trial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Against the board and table (static).
+    pub board: f64,
+    /// Against fixtures (static).
+    pub fixture: f64,
+    /// Against the fingers and gel pad (static).
+    pub finger: f64,
+    /// Kinetic over static.
+    pub kinetic_ratio: f64,
+}
+
+/// Poses of the two fingers (box frames) and their half extents.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerPoses {
+    /// Box frames in B; 0 is the gel finger.
+    pub pose: [Isometry3<f64>; 2],
+    /// Half extents of a finger box, m.
+    pub half_extents: Vector3<f64>,
+}
+
+/// The plug's two boxes in S: (centre in S, half extents).
+pub fn plug_boxes() -> [(Vector3<f64>, Vector3<f64>); 2] {
+    use cablebt_core::spec::plug::*;
+    let [sx, sy, sl] = SHELL_SIZE_M;
+    let [ox, oy, ol] = OVERMOULD_SIZE_M;
+    [
+        (
+            Vector3::new(0.0, 0.0, -0.5 * sl),
+            Vector3::new(0.5 * sx, 0.5 * sy, 0.5 * sl),
+        ),
+        (
+            Vector3::new(0.0, 0.0, -sl - 0.5 * ol),
+            Vector3::new(0.5 * ox, 0.5 * oy, 0.5 * ol),
+        ),
+    ]
+}
+
+/// Finds the contacts for the coming step.
+#[derive(Debug, Default)]
+pub struct Detector {
+    manifold: ContactManifold<(), ()>,
+}
+
+impl Detector {
+    /// A detector.
+    pub fn new() -> Detector {
+        Detector {
+            manifold: ContactManifold::new(),
+        }
+    }
+
+    fn manifold(
+        &mut self,
+        pos12: &Isometry3<f64>,
+        s1: &dyn Shape,
+        s2: &dyn Shape,
+        prediction: f64,
+    ) -> bool {
+        self.manifold.clear();
+        self.manifold.points.clear();
+        let ok = DefaultQueryDispatcher
+            .contact_manifold_convex_convex(
+                pos12,
+                s1,
+                s2,
+                None,
+                None,
+                prediction,
+                &mut self.manifold,
+            )
+            .is_ok();
+        ok && !self.manifold.points.is_empty()
+    }
+
+    /// Every contact of the cable (nodes and segments whose `awake` flag is set)
+    /// and the plug with the static world and the fingers, within `margin_m`
+    /// plus each part's own motion over `dt`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn detect(
+        &mut self,
+        cable: &Cable,
+        seg_awake: &[bool],
+        statics: &Statics,
+        fingers: Option<&FingerPoses>,
+        skip_finger_segment: &[bool],
+        friction: &Friction,
+        margin_m: f64,
+        dt: f64,
+        out: &mut Vec<Contact>,
+    ) {
+        out.clear();
+        let r = cable.params.radius_m;
+        let mk = |body, other, point: Vector3<f64>, normal: Vector3<f64>, mu: f64| Contact {
+            body,
+            other,
+            point_other: point,
+            normal_other: normal,
+            mu_static: mu,
+            mu_kinetic: mu * friction.kinetic_ratio,
+            impulse_normal: 0.0,
+            impulse_friction: Vector3::zeros(),
+        };
+        let mu_of = |owner: Owner| match owner {
+            Owner::Board | Owner::Table => friction.board,
+            Owner::Fixture(_) => friction.fixture,
+        };
+        let n_nodes = cable.nodes();
+        let table_z = statics.shapes[statics.table].aabb.maxs.z;
+        let plug_node = if cable.plug.is_some() {
+            Some(n_nodes - 1)
+        } else {
+            None
+        };
+        // Nodes against the board's plane (and the table beyond it).
+        for k in 0..n_nodes {
+            if Some(k) == plug_node {
+                continue;
+            }
+            let awake_here = (k > 0 && seg_awake[k - 1]) || (k < seg_awake.len() && seg_awake[k]);
+            if !awake_here {
+                continue;
+            }
+            let x = cable.x[k];
+            let m = margin_m + cable.v[k].norm() * dt;
+            if statics.over_board(x.x, x.y, r) {
+                if x.z - r < m && x.z > -r {
+                    out.push(mk(
+                        Body::Node(k),
+                        Other::Static(statics.board),
+                        Vector3::new(x.x, x.y, 0.0),
+                        Vector3::z(),
+                        friction.board,
+                    ));
+                }
+            } else if x.z - r < table_z + m {
+                out.push(mk(
+                    Body::Node(k),
+                    Other::Static(statics.table),
+                    Vector3::new(x.x, x.y, table_z),
+                    Vector3::z(),
+                    friction.board,
+                ));
+            }
+        }
+        // Segments against fixtures, the plate's edges and the fingers.
+        let board_aabb = statics.shapes[statics.board].aabb;
+        let finger_aabbs = fingers.map(|f| {
+            let cuboid = Cuboid::new(f.half_extents);
+            [
+                cuboid.compute_aabb(&f.pose[0]),
+                cuboid.compute_aabb(&f.pose[1]),
+            ]
+        });
+        for j in 0..cable.segments() {
+            if !seg_awake[j] {
+                continue;
+            }
+            let (a, b) = (cable.x[j], cable.x[j + 1]);
+            let m = margin_m + cable.v[j].norm().max(cable.v[j + 1].norm()) * dt;
+            let seg_aabb = Aabb::new(
+                Point3::from(a.inf(&b)) - Vector3::repeat(r + m),
+                Point3::from(a.sup(&b)) + Vector3::repeat(r + m),
+            );
+            let capsule = Capsule::new(Point3::from(a), Point3::from(b), r);
+            let axis = b - a;
+            let len2 = axis.norm_squared().max(1e-18);
+            let param = |p: &Point3<f64>| ((p.coords - a).dot(&axis) / len2).clamp(0.0, 1.0);
+            // Plate edges: only where an end is not well inside the plate.
+            let near_edge =
+                !(statics.over_board(a.x, a.y, r + m) && statics.over_board(b.x, b.y, r + m));
+            if near_edge && seg_aabb.intersects(&board_aabb) {
+                let s = &statics.shapes[statics.board];
+                if self.manifold(&s.pose, &capsule, s.shape.as_ref(), m) {
+                    for p in &self.manifold.points {
+                        let point = s.pose * p.local_p2;
+                        let normal = s.pose.rotation * self.manifold.local_n2;
+                        // The top face is handled per node.
+                        if normal.z > 0.99
+                            && point.z > -1e-9
+                            && statics.over_board(point.x, point.y, r)
+                        {
+                            continue;
+                        }
+                        out.push(mk(
+                            Body::Segment {
+                                j,
+                                t: param(&p.local_p1),
+                            },
+                            Other::Static(statics.board),
+                            point.coords,
+                            normal,
+                            friction.board,
+                        ));
+                    }
+                }
+            }
+            for fixture in &statics.fixtures {
+                if !seg_aabb.intersects(&fixture.aabb) {
+                    continue;
+                }
+                for index in fixture.shapes.clone() {
+                    let s = &statics.shapes[index];
+                    if s.is_clamp && j == 0 {
+                        continue;
+                    }
+                    if !seg_aabb.intersects(&s.aabb) {
+                        continue;
+                    }
+                    if self.manifold(&s.pose, &capsule, s.shape.as_ref(), m) {
+                        for p in &self.manifold.points {
+                            out.push(mk(
+                                Body::Segment {
+                                    j,
+                                    t: param(&p.local_p1),
+                                },
+                                Other::Static(index),
+                                (s.pose * p.local_p2).coords,
+                                s.pose.rotation * self.manifold.local_n2,
+                                mu_of(s.owner),
+                            ));
+                        }
+                    }
+                }
+            }
+            if let (Some(f), Some(boxes)) = (fingers, &finger_aabbs) {
+                if skip_finger_segment.get(j).copied().unwrap_or(false) {
+                    continue;
+                }
+                let cuboid = Cuboid::new(f.half_extents);
+                for (i, finger_box) in boxes.iter().enumerate() {
+                    if !seg_aabb.intersects(finger_box) {
+                        continue;
+                    }
+                    if self.manifold(&f.pose[i], &capsule, &cuboid, m) {
+                        for p in &self.manifold.points {
+                            out.push(mk(
+                                Body::Segment {
+                                    j,
+                                    t: param(&p.local_p1),
+                                },
+                                Other::Finger(i),
+                                p.local_p2.coords,
+                                self.manifold.local_n2,
+                                friction.finger,
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        // The plug's two boxes.
+        if let Some(plug) = &cable.plug {
+            if !plug.awake {
+                return;
+            }
+            let shell = plug.shell_in_board();
+            let m = margin_m + (plug.vel.norm() + plug.omega.norm() * 0.04) * dt;
+            for (centre, half) in plug_boxes() {
+                let box_pose = shell * nalgebra::Translation3::from(centre);
+                let cuboid = Cuboid::new(half);
+                let aabb = cuboid.compute_aabb(&box_pose).loosened(m);
+                let query = |this: &mut Detector, index: usize, out: &mut Vec<Contact>| {
+                    let s = &statics.shapes[index];
+                    if !aabb.intersects(&s.aabb) {
+                        return;
+                    }
+                    let pos12 = box_pose.inv_mul(&s.pose);
+                    if this.manifold(&pos12, &cuboid, s.shape.as_ref(), m) {
+                        let n = box_pose.rotation * this.manifold.local_n1;
+                        for p in &this.manifold.points {
+                            let on_plug = centre + p.local_p1.coords;
+                            let on_other = s.pose * p.local_p2;
+                            out.push(mk(
+                                Body::Plug(on_plug),
+                                Other::Static(index),
+                                on_other.coords,
+                                -n,
+                                mu_of(s.owner),
+                            ));
+                        }
+                    }
+                };
+                query(self, statics.board, out);
+                query(self, statics.table, out);
+                for fixture in &statics.fixtures {
+                    if !aabb.intersects(&fixture.aabb) {
+                        continue;
+                    }
+                    for index in fixture.shapes.clone() {
+                        query(self, index, out);
+                    }
+                }
+                if let Some(f) = fingers {
+                    let finger = Cuboid::new(f.half_extents);
+                    for i in 0..2 {
+                        let pos12 = box_pose.inv_mul(&f.pose[i]);
+                        if self.manifold(&pos12, &cuboid, &finger, m) {
+                            for p in &self.manifold.points {
+                                out.push(mk(
+                                    Body::Plug(centre + p.local_p1.coords),
+                                    Other::Finger(i),
+                                    p.local_p2.coords,
+                                    self.manifold.local_n2,
+                                    friction.finger,
+                                ));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Where a contact's cable point is now and where it was at the substep's start,
+/// and its generalised inverse mass along `n`.
+fn body_point(cable: &Cable, body: &Body, n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, f64) {
+    let r = cable.params.radius_m;
+    match *body {
+        Body::Node(k) => (
+            cable.x[k] - n * r,
+            cable.x_prev[k] - n * r,
+            cable.inv_mass_along(k, n),
+        ),
+        Body::Segment { j, t } => {
+            let now = cable.x[j] * (1.0 - t) + cable.x[j + 1] * t - n * r;
+            let prev = cable.x_prev[j] * (1.0 - t) + cable.x_prev[j + 1] * t - n * r;
+            let w = (1.0 - t) * (1.0 - t) * cable.inv_mass_along(j, n)
+                + t * t * cable.inv_mass_along(j + 1, n);
+            (now, prev, w)
+        }
+        Body::Plug(local) => match &cable.plug {
+            Some(p) => {
+                let now = p.point(&local);
+                let prev = p.com_prev + p.rot_prev * (local - p.com_in_shell);
+                (now, prev, p.inv_mass_at(&now, n))
+            }
+            None => (Vector3::zeros(), Vector3::zeros(), 0.0),
+        },
+    }
+}
+
+fn apply_to_body(cable: &mut Cable, body: &Body, impulse: &Vector3<f64>, at: &Vector3<f64>) {
+    match *body {
+        Body::Node(k) => cable.apply(k, impulse),
+        Body::Segment { j, t } => {
+            cable.apply(j, &(impulse * (1.0 - t)));
+            cable.apply(j + 1, &(impulse * t));
+        }
+        Body::Plug(_) => {
+            let n = cable.nodes() - 1;
+            if let Some(p) = &mut cable.plug {
+                p.apply_at(at, impulse);
+                cable.x[n] = p.attach();
+            }
+        }
+    }
+}
+
+fn inv_mass_of(cable: &Cable, body: &Body, n: &Vector3<f64>, at: &Vector3<f64>) -> f64 {
+    match *body {
+        Body::Node(k) => cable.inv_mass_along(k, n),
+        Body::Segment { j, t } => {
+            (1.0 - t) * (1.0 - t) * cable.inv_mass_along(j, n)
+                + t * t * cable.inv_mass_along(j + 1, n)
+        }
+        Body::Plug(_) => cable.plug.as_ref().map_or(0.0, |p| p.inv_mass_at(at, n)),
+    }
+}
+
+/// Projects every contact once, with friction. `fingers_now` / `fingers_prev`
+/// are the finger poses at the end and start of the substep.
+pub fn solve(
+    cable: &mut Cable,
+    contacts: &mut [Contact],
+    fingers_now: Option<&FingerPoses>,
+    fingers_prev: Option<&FingerPoses>,
+) {
+    for c in contacts.iter_mut() {
+        let (point, normal, point_prev) = match c.other {
+            Other::Static(_) => (c.point_other, c.normal_other, c.point_other),
+            Other::Finger(i) => match (fingers_now, fingers_prev) {
+                (Some(now), Some(prev)) => (
+                    now.pose[i] * Point3::from(c.point_other),
+                    now.pose[i].rotation * c.normal_other,
+                    prev.pose[i] * Point3::from(c.point_other),
+                )
+                    .into_vectors(),
+                _ => continue,
+            },
+        };
+        let (p_now, p_prev, w) = body_point(cable, &c.body, &normal);
+        let gap = normal.dot(&(p_now - point));
+        if gap >= 0.0 || w <= 0.0 {
+            continue;
+        }
+        let dl = -gap / w;
+        apply_to_body(cable, &c.body, &(normal * dl), &p_now);
+        c.impulse_normal += dl;
+        // Friction on the slip of the contact point during the substep.
+        let (p_after, _, _) = body_point(cable, &c.body, &normal);
+        let rel = (p_after - p_prev) - (point - point_prev);
+        let slip = rel - normal * rel.dot(&normal);
+        let s = slip.norm();
+        if s < 1e-15 {
+            continue;
+        }
+        let dir = slip / s;
+        let wt = inv_mass_of(cable, &c.body, &dir, &p_after);
+        if wt <= 0.0 {
+            continue;
+        }
+        let stick = s / wt;
+        let f = if stick <= c.mu_static * dl {
+            stick
+        } else {
+            c.mu_kinetic * dl
+        };
+        let impulse = -dir * f;
+        apply_to_body(cable, &c.body, &impulse, &p_after);
+        c.impulse_friction += impulse;
+    }
+}
+
+trait IntoVectors {
+    fn into_vectors(self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>);
+}
+
+impl IntoVectors for (Point3<f64>, Vector3<f64>, Point3<f64>) {
+    fn into_vectors(self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        (self.0.coords, self.1, self.2.coords)
+    }
+}
