@@ -93,6 +93,9 @@ struct RtNode {
     ticked: u64,
     ports: Vec<PortBinding>,
     exec: Exec,
+    /// When this node last failed (a counter over the run), and why.
+    fail_seq: u64,
+    fail_detail: Option<String>,
 }
 
 struct Runtime {
@@ -103,7 +106,8 @@ struct Runtime {
     now_s: f64,
     dt_s: f64,
     trace: Vec<TraceEvent>,
-    last_failure: Option<String>,
+    fail_count: u64,
+    arm_target: Option<nalgebra::Isometry3<f64>>,
 }
 
 /// A runnable tree: build it from a definition, tick it from the control loop.
@@ -135,14 +139,10 @@ fn bonsai_status(s: NodeStatus, dt: f64) -> (Status, f64) {
 impl Runtime {
     fn set_status(&mut self, id: NodeId, status: NodeStatus, detail: Option<String>) {
         let node = &mut self.nodes[id as usize];
-        if status == NodeStatus::Failure && (detail.is_some() || !matches!(node.exec, Exec::Native))
-        {
-            self.last_failure = Some(format!(
-                "{} \"{}\" (node {id}): {}",
-                node.kind,
-                node.name,
-                detail.as_deref().unwrap_or("failed")
-            ));
+        if status == NodeStatus::Failure {
+            self.fail_count += 1;
+            node.fail_seq = self.fail_count;
+            node.fail_detail = detail.clone();
         }
         if node.status != status {
             tracing::trace!(node = id, kind = %node.kind, from = %node.status, to = %status, ?detail, "status");
@@ -247,6 +247,7 @@ impl Runtime {
             ports: &self.nodes[id as usize].ports,
             bb: &mut self.bb,
             detail: None,
+            arm_target: &mut self.arm_target,
         };
         let result = leaf.tick(&mut ctx);
         let detail = ctx.detail.take();
@@ -286,7 +287,7 @@ impl Runtime {
                 for i in 0..n {
                     let s = self.run_bt(&mut c.children[i]);
                     if s == Running || s == short {
-                        for j in 0..n {
+                        for j in (0..n).rev() {
                             if j != i {
                                 let why = if s == Running {
                                     "halted: an earlier child is running"
@@ -416,11 +417,11 @@ impl Runtime {
                     }
                     *results = vec![None; n];
                 }
-                for i in 0..n {
-                    if results[i].is_none() {
-                        let s = self.run_bt(&mut c.children[i]);
+                for (result, bt) in results.iter_mut().zip(c.children.iter_mut()) {
+                    if result.is_none() {
+                        let s = self.run_bt(bt);
                         if s.is_done() {
-                            results[i] = Some(s);
+                            *result = Some(s);
                         }
                     }
                 }
@@ -435,7 +436,7 @@ impl Runtime {
                 };
                 match outcome {
                     Some(s) => {
-                        for (j, bt) in c.children.iter_mut().enumerate() {
+                        for (j, bt) in c.children.iter_mut().enumerate().rev() {
                             self.abandon(bt, child_ids[j], "halted: parallel finished");
                         }
                         let detail =
@@ -472,6 +473,7 @@ impl Runtime {
                         ports: &self.nodes[i].ports,
                         bb: &mut self.bb,
                         detail: None,
+                        arm_target: &mut self.arm_target,
                     };
                     leaf.halt(&mut ctx);
                     if let Exec::Leaf(slot) = &mut self.nodes[i].exec {
@@ -494,12 +496,11 @@ impl Runtime {
     fn sweep(&mut self) {
         let n = self.nodes.len();
         for i in (1..n).rev() {
-            if self.nodes[i].ticked == self.tick {
-                if let Some(p) = self.nodes[i].parent {
-                    if matches!(self.nodes[p as usize].exec, Exec::Native) {
-                        self.nodes[p as usize].ticked = self.tick;
-                    }
-                }
+            if self.nodes[i].ticked == self.tick
+                && let Some(p) = self.nodes[i].parent
+                && matches!(self.nodes[p as usize].exec, Exec::Native)
+            {
+                self.nodes[p as usize].ticked = self.tick;
             }
         }
         let mut live = vec![false; n];
@@ -757,6 +758,8 @@ impl Tree {
                 ticked: 0,
                 ports,
                 exec,
+                fail_seq: 0,
+                fail_detail: None,
             });
         }
         for i in (0..count).rev() {
@@ -765,9 +768,9 @@ impl Tree {
             }
         }
         // Compile: control nodes get one bonsai tree per child.
-        for i in 0..count {
-            let children = rt_nodes[i].children.clone();
-            if let Exec::Control(Some(control)) = &mut rt_nodes[i].exec {
+        for node in &mut rt_nodes {
+            let children = node.children.clone();
+            if let Exec::Control(Some(control)) = &mut node.exec {
                 control.children = children
                     .iter()
                     .map(|&c| BT::new(compile(def, c, nodes), ()))
@@ -785,7 +788,8 @@ impl Tree {
                 now_s: 0.0,
                 dt_s: 0.0,
                 trace: Vec::new(),
-                last_failure: None,
+                fail_count: 0,
+                arm_target: None,
             },
             root_bt,
             done: None,
@@ -831,7 +835,6 @@ impl Tree {
         }
         self.root_bt.reset_bt();
         self.done = None;
-        self.rt.last_failure = None;
     }
 
     /// Every status transition since the last drain, in the order they happened.
@@ -859,13 +862,52 @@ impl Tree {
         self.rt.tick
     }
 
-    /// Why the tree failed (the latest failure a node reported, with its type,
-    /// name and id), once the root has finished with Failure.
+    /// Why the tree failed, once the root has finished with Failure: the failed
+    /// branch is followed down from the root (at each node, the child whose
+    /// failure made it fail), and the deepest node on it that gave a reason is
+    /// reported with its type, name and id, then the branch above it:
+    /// `RetryUntilSuccessful "find the board" (node 50): gave up after 2 attempts [in task > ... > tuck and wrap]`.
     pub fn failure_reason(&self) -> Option<String> {
-        match self.done {
-            Some(NodeStatus::Failure) => self.rt.last_failure.clone(),
-            _ => None,
+        if self.done != Some(NodeStatus::Failure) {
+            return None;
         }
+        let nodes = &self.rt.nodes;
+        let mut chain = vec![0usize];
+        loop {
+            let cur = &nodes[chain[chain.len() - 1]];
+            let next = cur
+                .children
+                .iter()
+                .map(|&c| c as usize)
+                .filter(|&c| {
+                    nodes[c].status == NodeStatus::Failure && nodes[c].fail_seq <= cur.fail_seq
+                })
+                .max_by_key(|&c| nodes[c].fail_seq);
+            match next {
+                Some(c) => chain.push(c),
+                None => break,
+            }
+        }
+        let at = chain
+            .iter()
+            .rposition(|&i| nodes[i].fail_detail.is_some())
+            .unwrap_or(chain.len() - 1);
+        let n = &nodes[chain[at]];
+        let mut out = format!(
+            "{} \"{}\" (node {}): {}",
+            n.kind,
+            n.name,
+            chain[at],
+            n.fail_detail.as_deref().unwrap_or("failed")
+        );
+        if at > 0 {
+            let path: Vec<&str> = chain[..at]
+                .iter()
+                .map(|&i| nodes[i].name.as_str())
+                .collect();
+            out.push_str(&format!(" [in {}]", path.join(" > ")));
+        }
+        Some(out)
     }
 
     /// The value of root-scope blackboard entry `key`, if it has one.

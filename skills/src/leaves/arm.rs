@@ -71,7 +71,7 @@ impl Streamer {
         }
     }
 
-    fn stream(&mut self, ctx: &LeafCtx<'_>, target: Isometry3<f64>) -> Result<(), LeafError> {
+    fn stream(&mut self, ctx: &mut LeafCtx<'_>, target: Isometry3<f64>) -> Result<(), LeafError> {
         ctx.stream_tcp_in_board(&target)?;
         self.last_target = target;
         Ok(())
@@ -101,10 +101,8 @@ impl Streamer {
     }
 }
 
-fn stop_arm(ctx: &LeafCtx<'_>) {
-    if let Err(e) = ctx.rig.arm.stop() {
-        tracing::warn!(node = ctx.node_id, error = %e, "arm stop failed during halt");
-    }
+fn stop_arm(ctx: &mut LeafCtx<'_>) {
+    ctx.stop_arm();
 }
 
 fn tolerance_ports() -> Vec<PortSpec> {
@@ -133,7 +131,7 @@ pub struct MoveToPose {
 impl Leaf for MoveToPose {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         if self.run.is_none() {
-            let start = ctx.tcp_in_board()?;
+            let start = ctx.motion_start()?;
             let goal: Isometry3<f64> = ctx.input("target")?;
             let v = speed(ctx, "speed_m_per_s", max_linear_speed())?;
             let w = speed(ctx, "angular_speed_rad_per_s", max_angular_speed())?;
@@ -145,13 +143,16 @@ impl Leaf for MoveToPose {
         let Some((s, start, goal)) = self.run.as_mut() else {
             return Ok(NodeStatus::Failure);
         };
-        let fresh_end = s.t_s < s.duration_s || s.t_s == 0.0;
+        let streaming = s.t_s < s.duration_s || s.t_s == 0.0;
         let p = s.advance(ctx.dt_s);
-        if fresh_end || p < 1.0 {
+        if streaming {
             let target = interpolate(start, goal, p);
             s.stream(ctx, target)?;
+            // Settle from the next tick on: one target a tick, so the next
+            // motion's first target never lands in the same tick as this end.
+            return Ok(NodeStatus::Running);
         }
-        if p < 1.0 {
+        if streaming || p < 1.0 {
             return Ok(NodeStatus::Running);
         }
         let tol: f64 = ctx.input("tolerance_m")?;
@@ -187,7 +188,7 @@ struct LineRun {
 impl Leaf for MoveLine {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         if self.run.is_none() {
-            let start = ctx.tcp_in_board()?;
+            let start = ctx.motion_start()?;
             let dir: Vector3<f64> = ctx.input("direction")?;
             let Some(dir) = dir.try_normalize(1e-9) else {
                 return Err(LeafError::Port {
@@ -236,7 +237,7 @@ impl Leaf for MoveLine {
             let target = Isometry3::from_parts(Translation3::from(pos), r.start.rotation);
             r.s.stream(ctx, target)?;
         }
-        if p < 1.0 {
+        if streaming || p < 1.0 {
             return Ok(NodeStatus::Running);
         }
         let tol: f64 = ctx.input("tolerance_m")?;
@@ -272,7 +273,7 @@ struct ArcRun {
 impl Leaf for MoveArc {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         if self.run.is_none() {
-            let start = ctx.tcp_in_board()?;
+            let start = ctx.motion_start()?;
             let c: Vector3<f64> = ctx.input("center")?;
             let center = Vector3::new(c.x, c.y, start.translation.z);
             let angle: f64 = ctx.input("angle_rad")?;
@@ -313,7 +314,7 @@ impl Leaf for MoveArc {
             };
             r.s.stream(ctx, Isometry3::from_parts(Translation3::from(pos), rot))?;
         }
-        if p < 1.0 {
+        if streaming || p < 1.0 {
             return Ok(NodeStatus::Running);
         }
         let tol: f64 = ctx.input("tolerance_m")?;
@@ -352,7 +353,7 @@ struct ForceRun {
 impl HybridForceMotion {
     fn step(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         if self.run.is_none() {
-            let start = ctx.tcp_in_board()?;
+            let start = ctx.motion_start()?;
             let force: f64 = ctx.input("force_n")?;
             let radius: f64 = ctx.input::<f64>("circle_radius_m")?.abs();
             let yaw_amplitude: f64 = ctx.input::<f64>("yaw_amplitude_rad")?.abs();
@@ -374,7 +375,7 @@ impl HybridForceMotion {
                 .max(angular_peak(1.0) / (0.9 * max_angular_speed()));
             let task_frame_in_base = cablebt_core::frames::base_from_board()
                 * Isometry3::from_parts(start.translation, UnitQuaternion::identity());
-            ctx.rig.arm.set_force_mode(&ForceModeCommand {
+            ctx.set_force_mode(&ForceModeCommand {
                 task_frame_in_base,
                 selection: [false, false, true, false, false, false],
                 wrench_in_task: Wrench {
@@ -410,7 +411,7 @@ impl HybridForceMotion {
         ctx.stream_tcp_in_board(&target)?;
         if r.t_s >= r.duration_s {
             self.run = None;
-            ctx.rig.arm.end_force_mode()?;
+            ctx.end_force_mode()?;
             return Ok(NodeStatus::Success);
         }
         Ok(NodeStatus::Running)
@@ -421,17 +422,17 @@ impl Leaf for HybridForceMotion {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         let out = self.step(ctx);
         if out.is_err() && self.run.take().is_some() {
-            let _ = ctx.rig.arm.end_force_mode();
+            let _ = ctx.end_force_mode();
             stop_arm(ctx);
         }
         out
     }
 
     fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
-        if self.run.take().is_some() {
-            if let Err(e) = ctx.rig.arm.end_force_mode() {
-                tracing::warn!(node = ctx.node_id, error = %e, "end_force_mode failed during halt");
-            }
+        if self.run.take().is_some()
+            && let Err(e) = ctx.end_force_mode()
+        {
+            tracing::warn!(node = ctx.node_id, error = %e, "end_force_mode failed during halt");
         }
         stop_arm(ctx);
     }
@@ -455,7 +456,7 @@ struct SlideRun {
 impl Leaf for SlideAlongCable {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         if self.run.is_none() {
-            let start = ctx.tcp_in_board()?;
+            let start = ctx.motion_start()?;
             let target: Isometry3<f64> = ctx.input("target")?;
             let step: f64 = ctx.input::<f64>("step_m")?.abs();
             let v = speed(ctx, "speed_m_per_s", 0.8 * max_linear_speed())?;
@@ -495,7 +496,7 @@ impl Leaf for SlideAlongCable {
                 Isometry3::from_parts(Translation3::from(pos), r.start.rotation),
             )?;
         }
-        if p < 1.0 {
+        if streaming || p < 1.0 {
             return Ok(NodeStatus::Running);
         }
         let out = r.s.settle(ctx, 0.002, 1.0);

@@ -55,10 +55,10 @@ impl CloseUntilGripForce {
         let threshold: f64 = ctx.input("force_n")?;
         let touch = ctx.tactile()?;
         if touch.normal_force_n > threshold {
-            if let Some(op) = self.op.take() {
-                if !op.poll().is_done() {
-                    ctx.rig.gripper.stop()?;
-                }
+            if let Some(op) = self.op.take()
+                && !op.poll().is_done()
+            {
+                ctx.rig.gripper.stop()?;
             }
             ctx.set_detail(format!(
                 "grip force {:.2} N > {threshold} N",

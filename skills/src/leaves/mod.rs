@@ -53,7 +53,14 @@ pub struct LeafCtx<'a> {
     pub(crate) ports: &'a [PortBinding],
     pub(crate) bb: &'a mut Blackboard,
     pub(crate) detail: Option<String>,
+    /// The last TCP target streamed by any leaf of this tree, in B, until the
+    /// arm was stopped or left force mode.
+    pub(crate) arm_target: &'a mut Option<Isometry3<f64>>,
 }
+
+/// How far the measured TCP may be from the last streamed target for a new
+/// motion to start from that target rather than from the measured pose, m.
+pub const CONTINUE_FROM_TARGET_M: f64 = 0.005;
 
 impl LeafCtx<'_> {
     /// Reads an input port (a literal, a default or a blackboard entry).
@@ -89,8 +96,49 @@ impl LeafCtx<'_> {
     }
 
     /// Streams a TCP target given in the board frame B.
-    pub fn stream_tcp_in_board(&self, tcp_in_board: &Isometry3<f64>) -> Result<(), LeafError> {
+    pub fn stream_tcp_in_board(&mut self, tcp_in_board: &Isometry3<f64>) -> Result<(), LeafError> {
         let tcp_in_base = cablebt_core::frames::base_from_board() * tcp_in_board;
-        Ok(self.rig.arm.stream_pose(&tcp_in_base)?)
+        self.rig.arm.stream_pose(&tcp_in_base)?;
+        *self.arm_target = Some(*tcp_in_board);
+        Ok(())
+    }
+
+    /// Where a new motion starts, in B: the last streamed target while the arm
+    /// is tracking it (within [`CONTINUE_FROM_TARGET_M`]), so consecutive motions
+    /// join without a jump; otherwise the measured pose.
+    pub fn motion_start(&self) -> Result<Isometry3<f64>, LeafError> {
+        let measured = self.tcp_in_board()?;
+        Ok(match *self.arm_target {
+            Some(t)
+                if (t.translation.vector - measured.translation.vector).norm()
+                    <= CONTINUE_FROM_TARGET_M =>
+            {
+                t
+            }
+            _ => measured,
+        })
+    }
+
+    /// Stops the arm (it holds the pose reached); errors are logged, not returned,
+    /// as this runs in halts.
+    pub fn stop_arm(&mut self) {
+        *self.arm_target = None;
+        if let Err(e) = self.rig.arm.stop() {
+            tracing::warn!(node = self.node_id, error = %e, "arm stop failed");
+        }
+    }
+
+    /// Enters or updates force mode.
+    pub fn set_force_mode(
+        &mut self,
+        command: &cablebt_hw::ForceModeCommand,
+    ) -> Result<(), LeafError> {
+        Ok(self.rig.arm.set_force_mode(command)?)
+    }
+
+    /// Leaves force mode (the arm holds the pose reached).
+    pub fn end_force_mode(&mut self) -> Result<(), LeafError> {
+        *self.arm_target = None;
+        Ok(self.rig.arm.end_force_mode()?)
     }
 }

@@ -126,7 +126,20 @@ impl Leaf for Cond {
     }
 }
 
-/// The builtins plus the scripted `Act` and `Cond` leaves, and their shared script.
+/// `Copy from="…" to="{key}"`: copies an integer.
+struct Copy;
+
+impl Leaf for Copy {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let v: i64 = ctx.input("from")?;
+        ctx.output("to", v)?;
+        Ok(NodeStatus::Success)
+    }
+
+    fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
+}
+
+/// The builtins plus the scripted `Act`, `Cond` and `Copy` leaves, and their shared script.
 pub fn scripted_library() -> (NodeLibrary, Script) {
     let script = Script::default();
     let mut lib = NodeLibrary::builtins();
@@ -161,6 +174,17 @@ pub fn scripted_library() -> (NodeLibrary, Script) {
         move || Box::new(Cond { script: s.clone() }),
     ))
     .unwrap();
+    lib.register(NodeSpec::leaf(
+        "Copy",
+        NodeCategory::Action,
+        "Copies an integer.",
+        vec![
+            PortSpec::input("from", PortType::Int, None, "Value."),
+            PortSpec::output("to", PortType::Int, "Copy."),
+        ],
+        || Box::new(Copy),
+    ))
+    .unwrap();
     (lib, script)
 }
 
@@ -169,7 +193,7 @@ pub fn scripted_library() -> (NodeLibrary, Script) {
 pub fn doc(lib: &NodeLibrary, body: &str, extra: &str) -> String {
     format!(
         "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"main\">\n{body}\n</BehaviorTree>\n{extra}\n<TreeNodesModel>\n{}</TreeNodesModel>\n</root>\n",
-        lib.model_xml(&["Act", "Cond"])
+        lib.model_xml(&["Act", "Cond", "Copy"])
     )
 }
 
@@ -182,8 +206,13 @@ pub fn def_of(lib: &NodeLibrary, text: &str) -> TreeDef {
 
 /// A tree of `body` on a quiet mock rig.
 pub fn scripted_tree(body: &str) -> (Tree, Script, TreeDef) {
+    scripted_tree_with(body, "")
+}
+
+/// A tree of `body` plus `extra` trees and model entries on a quiet mock rig.
+pub fn scripted_tree_with(body: &str, extra: &str) -> (Tree, Script, TreeDef) {
     let (lib, script) = scripted_library();
-    let def = def_of(&lib, &doc(&lib, body, ""));
+    let def = def_of(&lib, &doc(&lib, body, extra));
     let tree = Tree::new(&def, &lib, MockRig::new().rig()).unwrap();
     (tree, script, def)
 }
@@ -195,6 +224,16 @@ pub fn id_of(def: &TreeDef, name: &str) -> u32 {
         .find(|n| n.name == name)
         .unwrap_or_else(|| panic!("no node named {name:?}"))
         .id
+}
+
+/// Ticks `tree` `n` times, `dt_s` apart, continuing from its last tick's time.
+pub fn tick_n(tree: &mut Tree, n: usize, dt_s: f64) -> Vec<NodeStatus> {
+    (0..n)
+        .map(|_| {
+            let t = (tree.tick_count() + 1) as f64 * dt_s;
+            tree.tick(t, dt_s)
+        })
+        .collect()
 }
 
 /// Ticks `tree` every `dt_s` on the mock clock until it finishes, at most
