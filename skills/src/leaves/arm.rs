@@ -400,7 +400,14 @@ impl HybridForceMotion {
             return Ok(NodeStatus::Failure);
         };
         r.t_s += ctx.dt_s.max(0.0);
-        let t = r.t_s.min(r.duration_s);
+        if r.t_s > r.duration_s {
+            // Ends in a tick of its own, without streaming, so the next motion's
+            // first target is this tick's only one.
+            self.run = None;
+            ctx.end_force_mode()?;
+            return Ok(NodeStatus::Success);
+        }
+        let t = r.t_s;
         let phase = 2.0 * std::f64::consts::PI * t / r.period_s;
         let ramp = (t / r.period_s).min(1.0);
         let offset = Vector3::new(phase.cos() - 1.0, phase.sin(), 0.0) * (r.radius * ramp);
@@ -409,11 +416,6 @@ impl HybridForceMotion {
         let target =
             Isometry3::from_parts(Translation3::from(r.start.translation.vector + offset), rot);
         ctx.stream_tcp_in_board(&target)?;
-        if r.t_s >= r.duration_s {
-            self.run = None;
-            ctx.end_force_mode()?;
-            return Ok(NodeStatus::Success);
-        }
         Ok(NodeStatus::Running)
     }
 }

@@ -258,3 +258,179 @@ pub fn run(mock: &MockRig, tree: &mut Tree, dt_s: f64, max_s: f64) -> (NodeStatu
         );
     }
 }
+
+// ---- Running shipped trees against the mock rig ----
+
+use cablebt_hw::limits::limit_rig;
+use cablebt_hw::mock::{ArmCommand, GripperCommand};
+use cablebt_hw::{ArmCall, GripperCall, GripperState, GripperStatus, TactileState};
+use nalgebra::{Isometry3, Vector3};
+
+/// A TCP pose in B with the tool facing down and T's x along `heading_rad`.
+pub fn tool_down_at(x: f64, y: f64, z: f64, heading_rad: f64) -> Isometry3<f64> {
+    cablebt_skills::geometry::tool_down_pose(Vector3::new(x, y, z), heading_rad)
+}
+
+/// The port literal of a pose.
+pub fn pose_literal(p: &Isometry3<f64>) -> String {
+    cablebt_skills::PortValue::Pose3(*p).to_text()
+}
+
+/// Runs one shipped tree `id` with `ports` through the speed and workspace limits
+/// of `mock`.
+pub fn shipped(mock: &MockRig, id: &str, ports: &[(&str, &str)]) -> (Tree, TreeDef) {
+    let nodes = NodeLibrary::standard();
+    let trees = TreeLibrary::builtin(&nodes).unwrap();
+    let def = trees
+        .instantiate(id, ports)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let tree = Tree::new(&def, &nodes, limit_rig(mock.rig())).unwrap_or_else(|e| panic!("{e}"));
+    (tree, def)
+}
+
+/// Puts the arm at `tcp_in_board` and the gripper holding a 4 mm cable at 5 N,
+/// then forgets those set-up commands.
+pub fn holding_at(mock: &MockRig, tcp_in_board: &Isometry3<f64>) {
+    mock.arm
+        .teleport(cablebt_core::frames::base_from_board() * tcp_in_board);
+    mock.gripper
+        .set_part(Some(cablebt_core::spec::cable::DIAMETER_M));
+    let rig = mock.rig();
+    let op = rig.gripper.grasp(5.0, 0.42).unwrap();
+    mock.clock.advance_by(0.5).unwrap();
+    assert_eq!(op.poll(), cablebt_hw::OpState::Succeeded);
+    mock.arm.take_commands();
+    mock.gripper.take_commands();
+}
+
+/// What the pad feels from the gripper alone: the held cable at the grip force;
+/// a loosened cable still touching lightly (0.2 N) while the fingers are within
+/// 0.3 mm of its diameter; nothing beyond.
+pub fn pad_from_gripper(g: &GripperState) -> TactileState {
+    let touching = g.width_m < cablebt_core::spec::cable::DIAMETER_M + 0.0003;
+    TactileState {
+        contact: g.status == GripperStatus::Holding || touching,
+        normal_force_n: if g.status == GripperStatus::Holding {
+            g.force_n
+        } else if touching {
+            0.2
+        } else {
+            0.0
+        },
+        contact_area_m2: if touching { 6e-5 } else { 0.0 },
+        markers_tracked: 63,
+        ..TactileState::default()
+    }
+}
+
+/// The measured TCP in B.
+pub fn tcp_in_board(arm: &cablebt_hw::ArmState) -> Isometry3<f64> {
+    cablebt_skills::geometry::board_from_base() * arm.tcp_in_base
+}
+
+/// The arm's accepted calls with runs collapsed.
+pub fn arm_calls(mock: &MockRig) -> Vec<ArmCall> {
+    let mut out: Vec<ArmCall> = Vec::new();
+    for c in mock.arm.commands() {
+        if out.last() != Some(&c.command.call()) {
+            out.push(c.command.call());
+        }
+    }
+    out
+}
+
+/// The gripper's accepted calls with runs collapsed.
+pub fn gripper_calls(mock: &MockRig) -> Vec<GripperCall> {
+    let mut out: Vec<GripperCall> = Vec::new();
+    for c in mock.gripper.commands() {
+        if out.last() != Some(&c.command.call()) {
+            out.push(c.command.call());
+        }
+    }
+    out
+}
+
+/// The streamed targets in B with their times.
+pub fn streamed_in_board(mock: &MockRig) -> Vec<(f64, Isometry3<f64>)> {
+    let board_from_base = cablebt_skills::geometry::board_from_base();
+    mock.arm
+        .commands()
+        .into_iter()
+        .filter_map(|c| match c.command {
+            ArmCommand::StreamPose(p) => Some((c.t_s, board_from_base * p)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The streamed targets after the `n`-th accepted call of kind `call` (0-based).
+pub fn streamed_after(mock: &MockRig, call: ArmCall, n: usize) -> Vec<Isometry3<f64>> {
+    let board_from_base = cablebt_skills::geometry::board_from_base();
+    let cmds = mock.arm.commands();
+    let start = cmds
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.command.call() == call)
+        .nth(n)
+        .map(|(i, _)| i)
+        .unwrap_or_else(|| panic!("no {call:?} number {n}"));
+    cmds[start..]
+        .iter()
+        .filter_map(|c| match c.command {
+            ArmCommand::StreamPose(p) => Some(board_from_base * p),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Asserts no two consecutive streamed targets imply a TCP speed above the
+/// spec's limits, and returns the largest linear and angular speeds seen.
+pub fn assert_within_speed_limits(mock: &MockRig) -> (f64, f64) {
+    let poses = streamed_in_board(mock);
+    let (mut lin, mut ang) = (0.0f64, 0.0f64);
+    for w in poses.windows(2) {
+        let dt = w[1].0 - w[0].0;
+        assert!(dt > 0.0, "two targets streamed at the same time {}", w[1].0);
+        lin = lin.max((w[1].1.translation.vector - w[0].1.translation.vector).norm() / dt);
+        ang = ang.max(w[0].1.rotation.angle_to(&w[1].1.rotation) / dt);
+    }
+    let spec = cablebt_core::spec::arm::MAX_LINEAR_SPEED_M_PER_S;
+    let spec_w = cablebt_core::spec::arm::MAX_ANGULAR_SPEED_RAD_PER_S;
+    assert!(
+        lin <= spec * (1.0 + 1e-9),
+        "linear speed {lin} m/s over the limit"
+    );
+    assert!(
+        ang <= spec_w * (1.0 + 1e-9),
+        "angular speed {ang} rad/s over the limit"
+    );
+    (lin, ang)
+}
+
+/// The gripper commands, uncollapsed.
+pub fn gripper_commands(mock: &MockRig) -> Vec<GripperCommand> {
+    mock.gripper
+        .commands()
+        .into_iter()
+        .map(|c| c.command)
+        .collect()
+}
+
+/// Whether the trace has an event of the node named `name` reaching `status`.
+pub fn reached(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+    status: NodeStatus,
+) -> bool {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    trace
+        .iter()
+        .any(|e| ids.contains(&e.node_id) && e.status == status)
+}

@@ -8,4 +8,5 @@ mod assembly;
 mod control;
 mod harness;
 mod loader;
+mod primitives;
 mod trees;
