@@ -17,7 +17,7 @@ pub use assemble::{AssemblyOptions, TASK_TREE_ID, assemble, assemble_with, primi
 pub use def::{NodeInfo, PrimitiveInfo, TreeDef};
 pub use error::{AssemblyError, BuildError, LeafError, LoadError, LoadErrorKind};
 pub use leaves::{Leaf, LeafCtx};
-pub use library::{LeafFactory, NodeLibrary, NodeSpec, PortInfo, SkillInfo};
+pub use library::{LeafFactory, NodeLibrary, NodeSpec, PortInfo, RegisterError, SkillInfo};
 pub use ports::{PortDirection, PortSpec, PortType, PortValue};
 pub use runtime::Tree;
 pub use status::{NodeCategory, NodeId, NodeStatus, TraceEvent};

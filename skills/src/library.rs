@@ -160,6 +160,15 @@ pub struct SkillInfo {
     pub ports: Vec<PortInfo>,
 }
 
+/// A node type that could not be registered.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RegisterError {
+    /// The name is a builtin control or decorator node (or the spec is not a leaf).
+    #[error("{0:?} is a builtin node type and cannot be replaced by a leaf")]
+    Builtin(String),
+}
+
 /// Every node type a tree may use.
 #[derive(Clone, Debug)]
 pub struct NodeLibrary {

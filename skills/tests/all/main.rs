@@ -7,6 +7,7 @@
 mod assembly;
 mod control;
 mod harness;
+mod leaves;
 mod loader;
 mod primitives;
 mod trees;
