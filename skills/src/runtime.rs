@@ -816,8 +816,13 @@ impl Tree {
     }
 
     /// Halts every running node (a cancel): each running leaf's halt runs, children
-    /// before parents. The tree then stays Idle until [`Tree::reset`].
+    /// before parents. The tree then stays Idle until [`Tree::reset`]. A tree that
+    /// has already finished keeps its outcome.
     pub fn halt(&mut self, now_s: f64) {
+        if self.done.is_some() {
+            // Finished or already halted: nothing runs, and the outcome stands.
+            return;
+        }
         self.rt.now_s = now_s;
         self.rt.halt_subtree(0, "halted: cancelled");
         self.root_bt.reset_bt();

@@ -336,6 +336,10 @@ fn a_finished_tree_stays_finished_and_traces_every_transition_once() {
         ]
     );
     assert!(tree.drain_trace().is_empty());
+    // A cancel after the end changes nothing.
+    tree.halt(2.0);
+    assert_eq!(tick_n(&mut tree, 1, 0.5), vec![Success]);
+    assert!(tree.drain_trace().is_empty());
 }
 
 #[test]

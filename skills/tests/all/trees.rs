@@ -70,3 +70,16 @@ fn regenerate_tree_models() {
         }
     }
 }
+
+#[test]
+fn readme_lists_every_node_type() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    for spec in NodeLibrary::standard().specs() {
+        assert!(
+            readme.contains(&format!("`{}`", spec.name)),
+            "README's node tables lack `{}`",
+            spec.name
+        );
+    }
+}
