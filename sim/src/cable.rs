@@ -208,7 +208,9 @@ pub const INERTIA_FLOOR_RATIO: f64 = 0.02;
 /// (rotary inertia only; the mass and its distribution along the cable are
 /// untouched, so statics and the low bending modes keep their values).
 pub fn rotational_inertia_floor(params: &RodParams) -> f64 {
-    let k = params.bending_stiffness_nm2.max(params.torsional_stiffness_nm2);
+    let k = params
+        .bending_stiffness_nm2
+        .max(params.torsional_stiffness_nm2);
     DESIGN_SUBSTEP_S * DESIGN_SUBSTEP_S * k / (INERTIA_FLOOR_RATIO * params.segment_length_m)
 }
 
@@ -398,7 +400,8 @@ impl Cable {
     }
 
     #[inline]
-    fn base_inv_mass(&self, k: usize) -> f64 {
+    /// Inverse mass of node `k` as a free particle, 1/kg.
+    pub fn base_inv_mass(&self, k: usize) -> f64 {
         if k == 0 || k + 1 == self.x.len() {
             self.end_inv_mass
         } else {

@@ -134,7 +134,11 @@ impl WorldSetup {
 }
 
 /// `count + 1` nodes from `start` along `direction` at the cable's segment length.
-pub fn straight_nodes(start: Point3<f64>, direction: Vector3<f64>, count: usize) -> Vec<Point3<f64>> {
+pub fn straight_nodes(
+    start: Point3<f64>,
+    direction: Vector3<f64>,
+    count: usize,
+) -> Vec<Point3<f64>> {
     let l = crate::scenario::cable_segment_length_m();
     let d = direction.normalize();
     (0..=count).map(|i| start + d * (l * i as f64)).collect()
@@ -166,6 +170,8 @@ pub struct Grip {
     accum: Vec<Vector3<f64>>,
     /// Slip of the cable through the fingers over the trial, m (along the pad plane).
     pub slip_m: f64,
+    /// Direction the cable slides relative to the fingers, in B.
+    pub slide_dir: Vector3<f64>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -420,7 +426,9 @@ impl World {
             let gripped = self.grip.member[j] && self.grip.member[j + 1] && !self.grip.sliding;
             let sleeping = self.sleep.asleep[j] && self.sleep.asleep[j + 1];
             let clamp_sleep = j == 0 && matches!(a, Mobility::Fixed) && self.sleep.asleep[1];
-            self.cable.q_fixed[j] = (gripped || sleeping || clamp_sleep)
+            let held = self.holders.iter().any(|h| h.node == j)
+                && self.holders.iter().any(|h| h.node == j + 1);
+            self.cable.q_fixed[j] = (gripped || sleeping || clamp_sleep || held)
                 && matches!(a, Mobility::Fixed)
                 && matches!(b, Mobility::Fixed);
         }
@@ -496,8 +504,9 @@ impl World {
             self.assign_mobility(&tcp_a);
 
             for (k, f) in &self.external_forces {
-                if let Some(v) = self.cable.v.get_mut(*k) {
-                    *v += f * (h * self.cable.node_inv_mass);
+                if *k < self.cable.nodes() {
+                    let w = self.cable.base_inv_mass(*k);
+                    self.cable.v[*k] += f * (h * w);
                 }
             }
             self.cable
@@ -533,6 +542,9 @@ impl World {
                 }
             }
 
+            if self.grip.active && self.grip.sliding {
+                self.grip_kinetic_friction(h);
+            }
             self.cable.solve_bend_twist(h);
             self.cable.solve_shear();
             self.cable.solve_stretch(h);
@@ -542,12 +554,9 @@ impl World {
                 Some(&fingers_b),
                 Some(&fingers_a),
             );
-            if self.grip.active && self.grip.sliding {
-                self.grip_kinetic_friction(h, &pad_motion, &tcp_b);
-            }
             self.cable.update_velocities(h);
             if self.grip.active {
-                self.grip_after_substep(h, &gravity, &tcp_b);
+                self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion);
             }
             for (i, hd) in self.holders.iter().enumerate() {
                 holder_accum[i] += self.cable.reaction[hd.node] / (h * h);
@@ -575,55 +584,40 @@ impl World {
         self.steps += 1;
     }
 
-    fn grip_kinetic_friction(&mut self, h: f64, pad_motion: &Isometry3<f64>, tcp: &Isometry3<f64>) {
-        let members: Vec<usize> = (0..self.cable.nodes())
-            .filter(|k| self.grip.member[*k])
-            .collect();
-        if members.is_empty() {
+    /// Kinetic friction on sliding pinched nodes: a force `mu_k * 2 F / n` on
+    /// each, against the slide, applied before the constraints like any force.
+    fn grip_kinetic_friction(&mut self, h: f64) {
+        let count = self.grip.member.iter().filter(|m| **m).count();
+        if count == 0 {
             return;
         }
-        let normal = tcp.rotation * Vector3::y();
-        let force = self.gripper.actual_force_n();
-        let per_node = 2.0 * force / members.len() as f64 * h * h;
-        let mu_s = self.friction.finger;
-        let mu_k = mu_s * self.friction.kinetic_ratio;
-        let mut all_stuck = true;
-        let mut slip_sum = 0.0;
-        for &k in &members {
-            let carried = (pad_motion * Point3::from(self.cable.x_prev[k])).coords;
-            let rel = self.cable.x[k] - carried;
-            let rel = rel - normal * rel.dot(&normal);
-            let s = rel.norm();
-            if s < 1e-15 {
-                continue;
+        let mu_k = self.friction.finger * self.friction.kinetic_ratio;
+        let per_node = mu_k * 2.0 * self.gripper.actual_force_n() / count as f64;
+        let impulse = -self.grip.slide_dir * (per_node * h * h);
+        for k in 0..self.cable.nodes() {
+            if self.grip.member[k] {
+                self.cable.apply(k, &impulse);
+                // The fingers feel the opposite of the friction on the cable.
+                self.grip.accum[k] -= impulse / (h * h);
             }
-            let dir = rel / s;
-            let w = self.cable.inv_mass_along(k, &dir);
-            if w <= 0.0 {
-                continue;
-            }
-            let needed = s / w;
-            let f = if needed <= mu_s * per_node {
-                needed
-            } else {
-                all_stuck = false;
-                mu_k * per_node
-            };
-            let impulse = -dir * f;
-            self.cable.apply(k, &impulse);
-            // The force on the fingers is the opposite of the friction on the cable.
-            self.grip.accum[k] -= impulse / (h * h);
-            slip_sum += (s - f * w).max(0.0);
-        }
-        self.grip.slip_m += slip_sum / members.len() as f64;
-        if all_stuck {
-            self.grip.sliding = false;
         }
     }
 
-    fn grip_after_substep(&mut self, h: f64, gravity: &Vector3<f64>, tcp: &Isometry3<f64>) {
+    /// After a substep: a sticking grip compares the force the cable exerts on
+    /// the pinched nodes with the static limit `mu_s * 2 F`; a sliding grip
+    /// sticks again once the cable no longer moves along the slide relative to
+    /// the fingers.
+    fn grip_after_substep(
+        &mut self,
+        h: f64,
+        gravity: &Vector3<f64>,
+        tcp: &Isometry3<f64>,
+        pad_motion: &Isometry3<f64>,
+    ) {
         let normal = tcp.rotation * Vector3::y();
         let mut total = Vector3::zeros();
+        let mut slip_velocity = Vector3::zeros();
+        let mut count = 0.0;
         for k in 0..self.cable.nodes() {
             if !self.grip.member[k] {
                 continue;
@@ -637,12 +631,28 @@ impl World {
                 };
             self.grip.accum[k] += f;
             total += f;
+            let carried = (pad_motion * Point3::from(self.cable.x_prev[k])).coords;
+            slip_velocity += (self.cable.x[k] - carried) / h;
+            count += 1.0;
         }
-        if !self.grip.sliding {
+        if count == 0.0 {
+            return;
+        }
+        if self.grip.sliding {
+            let u = slip_velocity / count;
+            let u = u - normal * u.dot(&normal);
+            self.grip.slip_m += u.norm() * h;
+            if u.dot(&self.grip.slide_dir) <= 0.0 {
+                self.grip.sliding = false;
+            } else {
+                self.grip.slide_dir = u.normalize();
+            }
+        } else {
             let tangential = total - normal * total.dot(&normal);
             let limit = self.friction.finger * 2.0 * self.gripper.actual_force_n();
             if tangential.norm() > limit {
                 self.grip.sliding = true;
+                self.grip.slide_dir = tangential.normalize();
             }
         }
     }
