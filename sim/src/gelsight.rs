@@ -54,7 +54,7 @@
 //! # Cost
 //! A frame is one copy of the precomputed background, the imprint's bounding box,
 //! 63 marker stamps and one pass of table noise: tens of microseconds in a release
-//! build (see the `render_is_fast` test).
+//! build (`cargo bench -p cablebt-tactile`, group `gelsight_render`).
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -112,6 +112,10 @@ pub struct GelSightModel {
     pub shift_per_newton_m: f64,
     /// Decay length of the traction kernel, m.
     pub shift_length_m: f64,
+    /// Pixel noise, grey levels (one sigma); the spec's by default.
+    pub pixel_noise_sigma: f64,
+    /// Marker centre jitter, px (one sigma per axis); the spec's by default.
+    pub marker_jitter_sigma_px: f64,
 }
 
 impl Default for GelSightModel {
@@ -128,6 +132,8 @@ impl Default for GelSightModel {
             // 8 px shift under 10 N of shear.
             shift_per_newton_m: 5.0e-5,
             shift_length_m: 0.003,
+            pixel_noise_sigma: spec::PIXEL_NOISE_SIGMA,
+            marker_jitter_sigma_px: spec::MARKER_JITTER_SIGMA_PX,
         }
     }
 }
@@ -153,6 +159,8 @@ pub struct GelSight {
     noise: Vec<i8>,
     /// Marker rest positions in P, m, row-major over the grid.
     marker_rest_m: Vec<Vector2<f64>>,
+    /// Marker centres in the last rendered frame, pixel coordinates.
+    marker_last_px: Vec<Vector2<f64>>,
     rng: Pcg64,
 }
 
@@ -171,13 +179,15 @@ impl GelSight {
         for rest in &marker_rest_m {
             stamp_marker(&mut reference, &pad_to_pixel(rest), model.marker_darkness);
         }
-        let noise = noise_table(&mut rng);
+        let noise = noise_table(&mut rng, model.pixel_noise_sigma);
+        let marker_last_px = marker_rest_m.iter().map(pad_to_pixel).collect();
         GelSight {
             model,
             background,
             reference,
             noise,
             marker_rest_m,
+            marker_last_px,
             rng,
         }
     }
@@ -190,6 +200,12 @@ impl GelSight {
     /// Marker rest positions in P, m, row by row (9 a row, 7 rows).
     pub fn marker_rest_positions_m(&self) -> &[Vector2<f64>] {
         &self.marker_rest_m
+    }
+
+    /// Marker centres in the last rendered frame (rest positions before the
+    /// first), pixel coordinates (column, row), in grid order. For tests.
+    pub fn marker_positions_px(&self) -> &[Vector2<f64>] {
+        &self.marker_last_px
     }
 
     /// The frame without contact and without noise or jitter (as if averaged
@@ -216,8 +232,8 @@ impl GelSight {
         if let Some(imprint) = &imprint {
             shade_imprint(&mut rgb, imprint, &self.model);
         }
-        let jitter = Normal::new(0.0, spec::MARKER_JITTER_SIGMA_PX).ok();
-        for rest in &self.marker_rest_m {
+        let jitter = Normal::new(0.0, self.model.marker_jitter_sigma_px).ok();
+        for (rest, last_px) in self.marker_rest_m.iter().zip(&mut self.marker_last_px) {
             let moved = rest + marker_displacement_m(rest, contact, &self.model);
             let mut px = pad_to_pixel(&moved);
             if let Some(jitter) = &jitter {
@@ -225,6 +241,7 @@ impl GelSight {
                 px.y += jitter.sample(&mut self.rng);
             }
             stamp_marker(&mut rgb, &px, self.model.marker_darkness);
+            *last_px = px;
         }
         let offset = self.rng.random_range(0..=NOISE_TABLE_LEN - FRAME_BYTES);
         add_noise(&mut rgb, &self.noise[offset..offset + FRAME_BYTES]);
@@ -368,9 +385,8 @@ fn light_directions() -> [Vector2<f64>; 3] {
     ]
 }
 
-/// Gaussian noise values, sigma from the spec, clipped at 4 sigma.
-fn noise_table(rng: &mut Pcg64) -> Vec<i8> {
-    let sigma = spec::PIXEL_NOISE_SIGMA;
+/// Gaussian noise values with standard deviation `sigma`, clipped at 4 sigma.
+fn noise_table(rng: &mut Pcg64, sigma: f64) -> Vec<i8> {
     let limit = (4.0 * sigma).min(127.0);
     match Normal::new(0.0, sigma) {
         Ok(normal) => (0..NOISE_TABLE_LEN)
