@@ -1,1 +1,35 @@
-//! cablebt: the server and the command line's glue. See the README.
+//! cablebt: a behaviour-tree skill server for tactile cable routing and assembly.
+//!
+//! A task (the fixtures of a task board in cable order) is validated, assembled
+//! into a behaviour tree of tactile motion primitives and run on a cell's rig by
+//! a fixed-rate control loop, behind the `cablebt.v1.SkillServer` gRPC API.
+//!
+//! # Layout
+//! - [`server::run`]: the server as a library function (listener, config,
+//!   shutdown future); the `cablebt` binary is a thin command line around it and
+//!   around [`task_file`] and [`plan`].
+//! - [`plan`]: validation ([`cablebt_core::validate_task`]) and assembly
+//!   ([`cablebt_skills::assemble`]) of a task into a tree.
+//! - [`execution`]: the [`execution::Cell`] (one execution at a time) and each
+//!   [`execution::Execution`] with its in-memory event log.
+//! - `control` (private): the control loop thread.
+//! - [`events`]: the domain events an execution records (serde, for recorders).
+//! - [`convert`]: every wire <-> domain conversion; `service` (private) is the
+//!   thin gRPC edge.
+//! - [`config`]: the server configuration and the rig [`config::Backend`].
+//! - [`error`]: [`error::ApiError`] with the kind the edge maps to a status code.
+
+pub mod config;
+mod control;
+pub mod convert;
+pub mod error;
+pub mod events;
+pub mod execution;
+pub mod plan;
+pub mod server;
+mod service;
+pub mod task_file;
+
+pub use config::{Backend, ControlConfig, ServerConfig};
+pub use error::{ApiError, ErrorKind};
+pub use service::status_of;

@@ -1,0 +1,147 @@
+//! The server's configuration: which rig backend to run on and how the control
+//! loop runs. Read from JSON (`cablebt serve --config FILE`); unknown fields are
+//! refused so a typo never passes silently.
+
+use cablebt_hw::Rig;
+use cablebt_hw::mock::MockRig;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ApiError;
+
+/// Everything [`crate::server::run`] needs besides its listener.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServerConfig {
+    /// The rig backend.
+    #[serde(default)]
+    pub backend: Backend,
+    /// The control loop.
+    #[serde(default)]
+    pub control: ControlConfig,
+}
+
+/// The rig a cell runs on, as a tagged JSON object: `{"type": "mock"}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum Backend {
+    /// The scripted mock ([`MockRig::cell_like`]): the arm tracks its targets,
+    /// a grasp holds the cable, the pad reports contact while the gripper holds.
+    /// No cable or board physics: a tree whose conditions wait on physical
+    /// contact may never see it. For trying the API and for tests.
+    Mock {},
+}
+
+impl Default for Backend {
+    fn default() -> Self {
+        Backend::Mock {}
+    }
+}
+
+impl Backend {
+    /// Builds the rig, at its time zero.
+    pub fn build_rig(&self) -> Rig {
+        match self {
+            Backend::Mock {} => MockRig::cell_like().rig(),
+        }
+    }
+}
+
+/// How the control loop runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlConfig {
+    /// Ticks per second of rig time; each tick advances the rig's clock by
+    /// `1 / rate_hz`. At most the arm's streaming rate (500 Hz).
+    pub rate_hz: f64,
+    /// Pace the loop to the wall clock. A real rig paces itself (its clock sleeps);
+    /// with the mock or the simulator `false` runs as fast as the machine allows.
+    pub realtime: bool,
+    /// An execution still running after this much rig time is aborted, s.
+    pub max_duration_s: f64,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        ControlConfig {
+            rate_hz: 250.0,
+            realtime: true,
+            max_duration_s: 900.0,
+        }
+    }
+}
+
+impl ControlConfig {
+    /// The loop's period, s.
+    pub fn period_s(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+}
+
+impl ServerConfig {
+    /// Parses a JSON configuration.
+    pub fn from_json(text: &str) -> Result<ServerConfig, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+
+    /// Refuses settings the server cannot run with.
+    pub fn check(&self) -> Result<(), ApiError> {
+        let rate = self.control.rate_hz;
+        let max_rate = cablebt_core::spec::arm::MAX_STREAM_RATE_HZ;
+        if !(rate.is_finite() && rate > 0.0 && rate <= max_rate) {
+            return Err(ApiError::Config {
+                field: "control.rate_hz",
+                problem: format!("is {rate}; must be in (0, {max_rate}] Hz"),
+            });
+        }
+        let max_s = self.control.max_duration_s;
+        if !(max_s.is_finite() && max_s > 0.0) {
+            return Err(ApiError::Config {
+                field: "control.max_duration_s",
+                problem: format!("is {max_s}; must be a positive number of seconds"),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sample_config_parses_and_passes_its_checks() {
+        let text = include_str!("../examples/server.json");
+        let config = ServerConfig::from_json(text).unwrap();
+        config.check().unwrap();
+        assert_eq!(config.backend, Backend::Mock {});
+    }
+
+    #[test]
+    fn empty_config_takes_the_defaults() {
+        let config = ServerConfig::from_json("{}").unwrap();
+        assert_eq!(config, ServerConfig::default());
+        assert_eq!(config.control.rate_hz, 250.0);
+    }
+
+    #[test]
+    fn unknown_fields_and_backends_are_refused() {
+        let typo = ServerConfig::from_json(r#"{"control": {"rate": 100}}"#).unwrap_err();
+        assert!(typo.to_string().contains("unknown field"), "{typo}");
+        let extra =
+            ServerConfig::from_json(r#"{"backend": {"type": "mock", "seed": 1}}"#).unwrap_err();
+        assert!(extra.to_string().contains("unknown field"), "{extra}");
+        let unknown = ServerConfig::from_json(r#"{"backend": {"type": "ur5e"}}"#).unwrap_err();
+        assert!(unknown.to_string().contains("unknown variant"), "{unknown}");
+    }
+
+    #[test]
+    fn rate_outside_the_arms_stream_rate_is_refused() {
+        let mut config = ServerConfig::default();
+        config.control.rate_hz = 1000.0;
+        let err = config.check().unwrap_err();
+        assert!(err.to_string().contains("control.rate_hz"), "{err}");
+        config.control.rate_hz = f64::NAN;
+        assert!(config.check().is_err());
+    }
+}

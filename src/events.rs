@@ -1,0 +1,158 @@
+//! What an execution reports, in domain types a recorder can keep (serde) and the
+//! gRPC edge converts to `cablebt.v1.ExecutionEvent`.
+
+use cablebt_skills::{NodeId, NodeStatus, PrimitiveInfo};
+use serde::{Deserialize, Serialize};
+
+/// Where an execution stands (ROS 2 action goal states).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum ExecutionState {
+    /// Accepted; the control loop has not ticked yet.
+    Accepted,
+    /// The control loop is ticking the tree.
+    Executing,
+    /// A cancel was asked for; the tree is being halted.
+    Canceling,
+    /// Final: the tree succeeded.
+    Succeeded,
+    /// Final: stopped on request.
+    Canceled,
+    /// Final: failed (tree failure, device error, time-out, shutdown).
+    Aborted,
+}
+
+impl ExecutionState {
+    /// Whether the execution has ended.
+    pub fn is_terminal(self) -> bool {
+        matches!(
+            self,
+            ExecutionState::Succeeded | ExecutionState::Canceled | ExecutionState::Aborted
+        )
+    }
+
+    /// The API's upper-case name (`EXECUTING`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            ExecutionState::Accepted => "ACCEPTED",
+            ExecutionState::Executing => "EXECUTING",
+            ExecutionState::Canceling => "CANCELING",
+            ExecutionState::Succeeded => "SUCCEEDED",
+            ExecutionState::Canceled => "CANCELED",
+            ExecutionState::Aborted => "ABORTED",
+        }
+    }
+}
+
+impl std::fmt::Display for ExecutionState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Which primitive of the task a subtree runs.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PrimitiveRef {
+    /// The subtree's root node.
+    pub node_id: NodeId,
+    /// Index in the route of the fixture it works on.
+    pub route_index: usize,
+    /// That fixture's id.
+    pub fixture_id: String,
+    /// The primitive's name (`follow`, `pivot`, `slot`, `insert`).
+    pub primitive: String,
+}
+
+impl PrimitiveRef {
+    /// The reference for node `node_id` carrying `info`.
+    pub fn new(node_id: NodeId, info: &PrimitiveInfo) -> Self {
+        PrimitiveRef {
+            node_id,
+            route_index: info.route_index,
+            fixture_id: info.fixture_id.clone(),
+            primitive: info.primitive.clone(),
+        }
+    }
+}
+
+/// Primitives done out of all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Progress {
+    /// Primitives finished with success.
+    pub primitives_done: u32,
+    /// All primitives of the tree.
+    pub primitives_total: u32,
+}
+
+/// How an execution ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionResult {
+    /// SUCCEEDED, CANCELED or ABORTED.
+    pub state: ExecutionState,
+    /// Why it did not succeed.
+    pub failure_reason: Option<String>,
+    /// How far it got.
+    pub progress: Progress,
+    /// Ticks run.
+    pub tick_count: u64,
+    /// Rig time from the start of the loop to the end, s.
+    pub elapsed_s: f64,
+}
+
+/// One event of an execution's log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Position in the log: 0, 1, 2, ... without gaps.
+    pub sequence: u64,
+    /// The tick count when it happened (0 before the first tick).
+    pub tick: u64,
+    /// Rig time, s.
+    pub time_s: f64,
+    /// What happened.
+    pub kind: EventKind,
+}
+
+/// What happened.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum EventKind {
+    /// The execution changed state (`previous` is `None` for the first event).
+    StateChanged {
+        /// The state before.
+        previous: Option<ExecutionState>,
+        /// The state now.
+        state: ExecutionState,
+        /// Why, where there is more to say.
+        reason: Option<String>,
+    },
+    /// A tree node changed status.
+    NodeStatus {
+        /// The node.
+        node_id: NodeId,
+        /// Its name.
+        name: String,
+        /// Its status before.
+        previous: NodeStatus,
+        /// Its status now.
+        status: NodeStatus,
+        /// What the node said.
+        detail: Option<String>,
+    },
+    /// A primitive's subtree began to run.
+    PrimitiveStarted {
+        /// Which.
+        primitive: PrimitiveRef,
+    },
+    /// A primitive's subtree finished (Success, Failure) or was halted (Idle).
+    PrimitiveFinished {
+        /// Which.
+        primitive: PrimitiveRef,
+        /// How it ended.
+        status: NodeStatus,
+        /// What its root node said.
+        detail: Option<String>,
+    },
+    /// The primitive count changed.
+    Progress(Progress),
+    /// The execution ended; always the last event.
+    Finished(ExecutionResult),
+}

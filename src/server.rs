@@ -1,0 +1,115 @@
+//! The server as a library function: [`run`] serves `cablebt.v1.SkillServer`,
+//! `grpc.health.v1.Health` and server reflection (v1 and v1alpha) on a listener
+//! until a shutdown future resolves.
+
+use std::future::Future;
+use std::sync::Arc;
+
+use cablebt_hw::Rig;
+use cablebt_proto::v1::skill_server_server::SkillServerServer;
+use tokio::net::TcpListener;
+use tokio_stream::wrappers::TcpListenerStream;
+
+use crate::config::{ControlConfig, ServerConfig};
+use crate::error::ApiError;
+use crate::execution::Cell;
+use crate::plan::SkillSet;
+use crate::service::SkillService;
+
+/// Why the server stopped with an error.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ServeError {
+    /// The configuration or the shipped trees are unusable.
+    #[error(transparent)]
+    Setup(#[from] ApiError),
+    /// Reflection could not be built from the descriptor sets.
+    #[error("server reflection: {0}")]
+    Reflection(#[from] tonic_reflection::server::Error),
+    /// The transport failed.
+    #[error("transport: {0}")]
+    Transport(#[from] tonic::transport::Error),
+}
+
+/// Serves on `listener` with the rig `config.backend` builds, until `shutdown`
+/// resolves; then stops taking requests, aborts a running execution (its tree
+/// is halted) and returns once every control loop has ended.
+pub async fn run(
+    listener: TcpListener,
+    config: ServerConfig,
+    shutdown: impl Future<Output = ()> + Send,
+) -> Result<(), ServeError> {
+    config.check()?;
+    run_on_rig(
+        listener,
+        config.backend.build_rig(),
+        config.control,
+        shutdown,
+    )
+    .await
+}
+
+/// As [`run`], on a rig the caller built (a test's scripted mock, say). The
+/// rig's arm and gripper are wrapped in the spec's limits here.
+pub async fn run_on_rig(
+    listener: TcpListener,
+    rig: Rig,
+    control: ControlConfig,
+    shutdown: impl Future<Output = ()> + Send,
+) -> Result<(), ServeError> {
+    ServerConfig {
+        control,
+        ..ServerConfig::default()
+    }
+    .check()?;
+    let skills = SkillSet::standard()?;
+    // The spec's safety limits (workspace, speeds, gripper ranges) wrap every
+    // backend; nothing reaches a device without them.
+    let rig = cablebt_hw::limits::limit_rig(rig);
+    let cell = Arc::new(Cell::new(rig, skills, control));
+
+    let (health_reporter, health_service) = tonic_health::server::health_reporter();
+    health_reporter
+        .set_serving::<SkillServerServer<SkillService>>()
+        .await;
+    let reflection_v1 = tonic_reflection::server::Builder::configure()
+        .register_encoded_file_descriptor_set(cablebt_proto::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+        .build_v1()?;
+    let reflection_v1alpha = tonic_reflection::server::Builder::configure()
+        .register_encoded_file_descriptor_set(cablebt_proto::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+        .build_v1alpha()?;
+
+    if let Ok(address) = listener.local_addr() {
+        tracing::info!(%address, "cablebt serving");
+    }
+    let stopping_cell = cell.clone();
+    let stop = async move {
+        shutdown.await;
+        tracing::info!("shutting down");
+        health_reporter
+            .set_not_serving::<SkillServerServer<SkillService>>()
+            .await;
+        // Ending the executions ends their watch streams, which lets the
+        // transport's graceful shutdown finish.
+        let cell = stopping_cell.clone();
+        if tokio::task::spawn_blocking(move || cell.shutdown())
+            .await
+            .is_err()
+        {
+            tracing::error!("cell shutdown task failed");
+        }
+    };
+    tonic::transport::Server::builder()
+        .add_service(health_service)
+        .add_service(reflection_v1)
+        .add_service(reflection_v1alpha)
+        .add_service(SkillServerServer::new(SkillService::new(cell.clone())))
+        .serve_with_incoming_shutdown(TcpListenerStream::new(listener), stop)
+        .await?;
+    let cell_at_end = cell.clone();
+    // A no-op if the stop future ran; covers a transport that ended by itself.
+    let _ = tokio::task::spawn_blocking(move || cell_at_end.shutdown()).await;
+    Ok(())
+}

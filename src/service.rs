@@ -1,0 +1,217 @@
+//! The gRPC edge: `cablebt.v1.SkillServer` on top of a [`Cell`]. Each method
+//! converts, delegates and maps errors to status codes; nothing else lives here.
+
+use std::sync::Arc;
+
+use cablebt_proto::v1;
+use cablebt_proto::v1::skill_server_server::SkillServer;
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::{Code, Request, Response, Status};
+use tonic_types::{ErrorDetails, FieldViolation, StatusExt};
+
+use crate::convert;
+use crate::error::{ApiError, ErrorKind};
+use crate::execution::{Cell, Execution};
+
+/// Events buffered for one watcher before it must read (it then waits; the
+/// control loop does not).
+const WATCH_BUFFER: usize = 256;
+
+/// The service: shared state and delegation.
+#[derive(Debug, Clone)]
+pub struct SkillService {
+    cell: Arc<Cell>,
+}
+
+impl SkillService {
+    /// A service for `cell`.
+    pub fn new(cell: Arc<Cell>) -> Self {
+        SkillService { cell }
+    }
+}
+
+/// The status for an error: its kind gives the code; a refused task carries a
+/// `google.rpc.BadRequest` with a field violation for each failure.
+pub fn status_of(error: &ApiError) -> Status {
+    let code = match error.kind() {
+        ErrorKind::InvalidArgument => Code::InvalidArgument,
+        ErrorKind::FailedPrecondition => Code::FailedPrecondition,
+        ErrorKind::NotFound => Code::NotFound,
+        ErrorKind::Unavailable => Code::Unavailable,
+        ErrorKind::Internal => Code::Internal,
+    };
+    match error {
+        ApiError::InvalidTask { errors } => {
+            let violations: Vec<FieldViolation> = errors
+                .iter()
+                .map(|e| FieldViolation::new(format!("task.{}", e.field), e.problem.clone()))
+                .collect();
+            Status::with_error_details(
+                code,
+                error.to_string(),
+                ErrorDetails::with_bad_request(violations),
+            )
+        }
+        _ => Status::new(code, error.to_string()),
+    }
+}
+
+fn wire_task(task: Option<v1::Task>) -> Result<cablebt_core::Task, ApiError> {
+    let task = task.ok_or(ApiError::MissingField { field: "task" })?;
+    convert::task_from_proto(&task).map_err(|errors| ApiError::InvalidTask { errors })
+}
+
+#[tonic::async_trait]
+impl SkillServer for SkillService {
+    async fn validate_task(
+        &self,
+        request: Request<v1::ValidateTaskRequest>,
+    ) -> Result<Response<v1::ValidateTaskResponse>, Status> {
+        let task = wire_task(request.into_inner().task).map_err(|e| status_of(&e))?;
+        let plan = self.cell.skills().plan(&task).map_err(|e| status_of(&e))?;
+        Ok(Response::new(v1::ValidateTaskResponse {
+            primitive_count: u32::try_from(plan.primitive_count()).unwrap_or(u32::MAX),
+            cable_path_lower_bound_m: plan.cable_path_lower_bound_m,
+            tree: Some(convert::tree_to_proto(&plan.nodes, &[], plan.tree.to_xml())),
+        }))
+    }
+
+    async fn start_execution(
+        &self,
+        request: Request<v1::StartExecutionRequest>,
+    ) -> Result<Response<v1::StartExecutionResponse>, Status> {
+        let task = wire_task(request.into_inner().task).map_err(|e| status_of(&e))?;
+        let execution = self.cell.start(&task).map_err(|e| status_of(&e))?;
+        Ok(Response::new(v1::StartExecutionResponse {
+            execution_id: execution.id().to_owned(),
+            execution: Some(convert::execution_to_proto(&execution.snapshot())),
+        }))
+    }
+
+    type WatchExecutionStream = ReceiverStream<Result<v1::ExecutionEvent, Status>>;
+
+    async fn watch_execution(
+        &self,
+        request: Request<v1::WatchExecutionRequest>,
+    ) -> Result<Response<Self::WatchExecutionStream>, Status> {
+        let request = request.into_inner();
+        let execution = self
+            .cell
+            .get(&request.execution_id)
+            .map_err(|e| status_of(&e))?;
+        let (sender, receiver) = mpsc::channel(WATCH_BUFFER);
+        tokio::spawn(follow(execution, request.from_sequence, sender));
+        Ok(Response::new(ReceiverStream::new(receiver)))
+    }
+
+    async fn cancel_execution(
+        &self,
+        request: Request<v1::CancelExecutionRequest>,
+    ) -> Result<Response<v1::CancelExecutionResponse>, Status> {
+        let snapshot = self
+            .cell
+            .cancel(&request.into_inner().execution_id)
+            .map_err(|e| status_of(&e))?;
+        Ok(Response::new(v1::CancelExecutionResponse {
+            execution: Some(convert::execution_to_proto(&snapshot)),
+        }))
+    }
+
+    async fn get_execution(
+        &self,
+        request: Request<v1::GetExecutionRequest>,
+    ) -> Result<Response<v1::GetExecutionResponse>, Status> {
+        let execution = self
+            .cell
+            .get(&request.into_inner().execution_id)
+            .map_err(|e| status_of(&e))?;
+        Ok(Response::new(v1::GetExecutionResponse {
+            execution: Some(convert::execution_to_proto(&execution.snapshot())),
+        }))
+    }
+
+    async fn get_tree(
+        &self,
+        request: Request<v1::GetTreeRequest>,
+    ) -> Result<Response<v1::GetTreeResponse>, Status> {
+        let execution = self
+            .cell
+            .get(&request.into_inner().execution_id)
+            .map_err(|e| status_of(&e))?;
+        let tree = execution.tree();
+        Ok(Response::new(v1::GetTreeResponse {
+            tree: Some(convert::tree_to_proto(
+                &tree.nodes,
+                &tree.statuses,
+                tree.xml,
+            )),
+        }))
+    }
+
+    async fn list_skills(
+        &self,
+        _request: Request<v1::ListSkillsRequest>,
+    ) -> Result<Response<v1::ListSkillsResponse>, Status> {
+        let skills = self.cell.skills();
+        Ok(Response::new(v1::ListSkillsResponse {
+            primitives: skills
+                .primitives()
+                .iter()
+                .map(convert::skill_to_proto)
+                .collect(),
+            nodes: skills
+                .node_types()
+                .iter()
+                .map(convert::skill_to_proto)
+                .collect(),
+        }))
+    }
+}
+
+/// Sends `execution`'s events from `from` on to one watcher: the recorded ones,
+/// then each new one as it is recorded, until the final result or until the
+/// watcher goes away.
+async fn follow(
+    execution: Arc<Execution>,
+    from: u64,
+    sender: mpsc::Sender<Result<v1::ExecutionEvent, Status>>,
+) {
+    let mut recorded = execution.subscribe();
+    let mut next = from;
+    loop {
+        // Mark the counter seen before reading, so an event recorded after the
+        // read always wakes the wait below.
+        recorded.borrow_and_update();
+        let (events, complete) = execution.events_from(next);
+        for event in &events {
+            if sender
+                .send(Ok(convert::event_to_proto(event)))
+                .await
+                .is_err()
+            {
+                return;
+            }
+            next = event.sequence + 1;
+        }
+        if complete {
+            return;
+        }
+        tokio::select! {
+            changed = recorded.changed() => {
+                if changed.is_err() {
+                    // The execution is gone (the server is dropping it): send
+                    // whatever is left, then end.
+                    let (rest, _) = execution.events_from(next);
+                    for event in &rest {
+                        if sender.send(Ok(convert::event_to_proto(event))).await.is_err() {
+                            return;
+                        }
+                    }
+                    return;
+                }
+            }
+            () = sender.closed() => return,
+        }
+    }
+}
