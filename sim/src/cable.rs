@@ -272,6 +272,15 @@ pub struct Cable {
     pub omega: Vec<Vector3<f64>>,
     /// Whether a segment's frame is held (both its nodes fixed).
     pub q_fixed: Vec<bool>,
+    /// Whether a segment takes part in the substep's solve (false when its
+    /// frame and both its nodes are held: asleep, clamped, gripped).
+    pub busy: Vec<bool>,
+    /// Rest Darboux vectors between neighbouring frames (the cable's permanent
+    /// set), segments - 1.
+    pub rest_darboux: Vec<Vector3<f64>>,
+    /// Largest elastic rotation between neighbouring frames before the set
+    /// yields, rad (the yield curvature times the segment length).
+    pub yield_rotation_rad: f64,
     /// The clamp's frame before segment 0, if node 0 is clamped.
     pub clamp_frame: Option<UnitQuaternion<f64>>,
     /// The plug at the last node, if any.
@@ -373,6 +382,11 @@ impl Cable {
             q_prev: q.clone(),
             omega: vec![Vector3::zeros(); n_seg],
             q_fixed: vec![false; n_seg],
+            busy: vec![true; n_seg],
+            rest_darboux: (0..n_seg.saturating_sub(1))
+                .map(|j| darboux(&q[j], &q[j + 1]))
+                .collect(),
+            yield_rotation_rad: spec::sim_model::CABLE_YIELD_CURVATURE_PER_M * l,
             q,
             clamp_frame,
             plug,
@@ -391,6 +405,22 @@ impl Cable {
     /// Number of nodes.
     pub fn nodes(&self) -> usize {
         self.x.len()
+    }
+
+    /// Recomputes [`Cable::busy`] from the mobilities and held frames.
+    pub fn refresh_busy(&mut self) {
+        let n = self.x.len();
+        let plug_still = self.plug.as_ref().is_some_and(|p| !p.awake);
+        let fixed = |c: &Cable, k: usize| {
+            if k + 1 == n && c.plug.is_some() {
+                plug_still
+            } else {
+                matches!(c.mobility[k], Mobility::Fixed)
+            }
+        };
+        for j in 0..self.q.len() {
+            self.busy[j] = !(self.q_fixed[j] && fixed(self, j) && fixed(self, j + 1));
+        }
     }
 
     /// Whether node `k` is the plug's attachment (moved through the plug).
@@ -559,6 +589,23 @@ impl Cable {
         self.damp_bending(h);
     }
 
+    /// Plastic flow of the cable's set: where the elastic rotation between two
+    /// frames exceeds the yield, the rest rotation follows it so that exactly the
+    /// yield remains (perfect plasticity, return mapping). Called once a step.
+    pub fn plastic_flow(&mut self) {
+        let y = self.yield_rotation_rad;
+        for j in 0..self.rest_darboux.len() {
+            if !self.busy[j] && !self.busy[j + 1] {
+                continue;
+            }
+            let elastic = darboux(&self.q[j], &self.q[j + 1]) - self.rest_darboux[j];
+            let m = elastic.norm();
+            if m > y {
+                self.rest_darboux[j] += elastic * ((m - y) / m);
+            }
+        }
+    }
+
     /// Velocity-level Rayleigh damping of bend and twist. Bending: the rate at
     /// which neighbouring segments turn against each other, measured from the node
     /// velocities, meets a viscous torque `beta * EI / l`, applied implicitly as
@@ -579,6 +626,9 @@ impl Cable {
             _ => 0.0,
         };
         for j in 0..n_seg.saturating_sub(1) {
+            if !self.busy[j] && !self.busy[j + 1] {
+                continue;
+            }
             let (w0, w1, w2) = (w_of(self, j), w_of(self, j + 1), w_of(self, j + 2));
             let wsum = (w0 + 4.0 * w1 + w2) / (l * l);
             if wsum > 0.0 {
@@ -622,6 +672,9 @@ impl Cable {
     pub fn solve_shear(&mut self) {
         let l = self.params.segment_length_m;
         for j in 0..self.q.len() {
+            if !self.busy[j] {
+                continue;
+            }
             let wq = self.seg_w(j);
             let d3 = self.q[j] * Vector3::z();
             let e = self.x[j + 1] - self.x[j];
@@ -668,12 +721,15 @@ impl Cable {
             }
         }
         for j in 0..n_seg.saturating_sub(1) {
+            if !self.busy[j] && !self.busy[j + 1] {
+                continue;
+            }
             let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
             let wsum = wa + wb;
             if wsum <= 0.0 {
                 continue;
             }
-            let c = darboux(&self.q[j], &self.q[j + 1]);
+            let c = darboux(&self.q[j], &self.q[j + 1]) - self.rest_darboux[j];
             let dl = bend_multiplier(&c, &alpha, h2, wsum);
             let dl_world = self.q[j] * dl;
             if wa > 0.0 {
@@ -733,6 +789,9 @@ impl Cable {
         s.rhs.resize(n_seg, 0.0);
         s.active.resize(n_seg, false);
         for j in 0..n_seg {
+            if !self.busy[j] {
+                continue;
+            }
             let e = self.x[j + 1] - self.x[j];
             let len = e.norm();
             s.n[j] = if len > 1e-13 {
@@ -745,6 +804,14 @@ impl Cable {
         // Forward elimination.
         let mut prev_active = false;
         for j in 0..n_seg {
+            if !self.busy[j] {
+                s.active[j] = false;
+                s.diag[j] = 1.0;
+                s.upper[j] = 0.0;
+                s.rhs[j] = 0.0;
+                prev_active = false;
+                continue;
+            }
             let nj = s.n[j];
             let wa_n = self.inv_mass_mul(j, &nj);
             let wb_n = self.inv_mass_mul(j + 1, &nj);
@@ -792,11 +859,16 @@ impl Cable {
         }
         // Apply: node k gets n[k-1] dl[k-1] - n[k] dl[k].
         for k in 0..self.x.len() {
+            let before = k > 0 && s.active[k - 1];
+            let after = k < n_seg && s.active[k];
+            if !before && !after {
+                continue;
+            }
             let mut p = Vector3::zeros();
-            if k > 0 {
+            if before {
                 p += s.n[k - 1] * s.rhs[k - 1];
             }
-            if k < n_seg {
+            if after {
                 p -= s.n[k] * s.rhs[k];
             }
             self.apply(k, &p);

@@ -43,9 +43,16 @@ use crate::snapshot::{PadContact, PadContactPoint, PlacedFixture, WorldSnapshot}
 use crate::statics::Statics;
 
 /// Nodes slower than this may fall asleep, m/s.
-pub const SLEEP_SPEED_M_PER_S: f64 = 2e-4;
+pub const SLEEP_SPEED_M_PER_S: f64 = 1e-3;
 /// Steps a node must stay slow before it sleeps.
 pub const SLEEP_AFTER_STEPS: u32 = 100;
+/// A sleeping run's end wakes when the force on it exceeds the static friction
+/// of the run, counted over at most this many nodes.
+pub const WAKE_FRICTION_NODES: usize = 30;
+/// Force on a sleeping run's end tolerated beyond its friction, N.
+pub const WAKE_FORCE_TOLERANCE_N: f64 = 0.01;
+/// An awake node next to a sleeping one wakes it when faster than this, m/s.
+pub const WAKE_SPEED_M_PER_S: f64 = 2e-3;
 /// Distance within which the fingers or the plug wake a node, m.
 pub const WAKE_DISTANCE_M: f64 = 0.015;
 
@@ -176,6 +183,10 @@ pub struct Grip {
 
 #[derive(Debug, Clone, Default)]
 struct Sleep {
+    /// Wakes by cause: lifted, pushed, near a mover.
+    wakes: [u64; 3],
+    /// Mean force the constraints exerted on each sleeping node over the step, N.
+    force: Vec<Vector3<f64>>,
     asleep: Vec<bool>,
     calm: Vec<u32>,
     supported: Vec<bool>,
@@ -301,6 +312,7 @@ impl World {
             detector: Detector::new(),
             sleep: Sleep {
                 asleep: vec![false; n],
+                force: vec![Vector3::zeros(); n],
                 calm: vec![0; n],
                 supported: vec![false; n],
                 ..Sleep::default()
@@ -315,6 +327,20 @@ impl World {
     /// Whether node `k` sleeps.
     pub fn is_asleep(&self, k: usize) -> bool {
         self.sleep.asleep.get(k).copied().unwrap_or(false)
+    }
+
+    /// Sleep bookkeeping of node `k`: asleep, calm steps, resting on something.
+    pub fn sleep_state(&self, k: usize) -> (bool, u32, bool) {
+        (
+            self.sleep.asleep[k],
+            self.sleep.calm[k],
+            self.sleep.supported[k],
+        )
+    }
+
+    /// How many times nodes were woken: lifted, pushed, by a moving neighbour or a mover nearby.
+    pub fn wake_counts(&self) -> [u64; 3] {
+        self.sleep.wakes
     }
 
     /// How many nodes sleep.
@@ -368,6 +394,9 @@ impl World {
 
     fn update_grip_membership(&mut self, tcp: &Isometry3<f64>) {
         let pinching = self.gripper.pinching();
+        if !pinching && !self.grip.active {
+            return;
+        }
         let h = finger_half_extents();
         let r = self.cable.params.radius_m;
         let inv = tcp.inverse();
@@ -420,18 +449,21 @@ impl World {
                 self.cable.mobility[h.node] = Mobility::Fixed;
             }
         }
+        let any_holders = !self.holders.is_empty();
         for j in 0..self.cable.segments() {
             let a = self.cable.mobility[j];
             let b = self.cable.mobility[j + 1];
             let gripped = self.grip.member[j] && self.grip.member[j + 1] && !self.grip.sliding;
             let sleeping = self.sleep.asleep[j] && self.sleep.asleep[j + 1];
             let clamp_sleep = j == 0 && matches!(a, Mobility::Fixed) && self.sleep.asleep[1];
-            let held = self.holders.iter().any(|h| h.node == j)
+            let held = any_holders
+                && self.holders.iter().any(|h| h.node == j)
                 && self.holders.iter().any(|h| h.node == j + 1);
             self.cable.q_fixed[j] = (gripped || sleeping || clamp_sleep || held)
                 && matches!(a, Mobility::Fixed)
                 && matches!(b, Mobility::Fixed);
         }
+        self.cable.refresh_busy();
     }
 
     /// Advances one fixed step.
@@ -562,8 +594,15 @@ impl World {
                 holder_accum[i] += self.cable.reaction[hd.node] / (h * h);
             }
             if self.config.sleeping {
-                self.wake_by_force(h, &gravity);
+                for k in 0..self.cable.nodes() {
+                    if self.sleep.asleep[k] || self.cable.is_plug_node(k) {
+                        self.sleep.force[k] += self.cable.reaction[k] / (h * h * substeps as f64);
+                    }
+                }
             }
+        }
+        if self.config.sleeping {
+            self.wake_by_force(&gravity);
         }
         for a in self.grip.accum.iter_mut() {
             *a /= substeps as f64;
@@ -572,6 +611,8 @@ impl World {
         for (i, hd) in self.holders.iter_mut().enumerate() {
             hd.force_n = holder_accum[i] / substeps as f64;
         }
+
+        self.cable.plastic_flow();
 
         // 5. Sleep, wrench, pad contact.
         self.mark_support(&contacts);
@@ -657,35 +698,65 @@ impl World {
         }
     }
 
-    fn wake_by_force(&mut self, h: f64, gravity: &Vector3<f64>) {
+    /// Wakes a sleeping run's end node when the awake cable next to it moves
+    /// faster than [`WAKE_SPEED_M_PER_S`], lifts it by more than twice its
+    /// weight, or pulls or pushes it along the board harder than the static
+    /// friction of the whole run (at most [`WAKE_FRICTION_NODES`] nodes) plus
+    /// [`WAKE_FORCE_TOLERANCE_N`] (the resting cable's own balanced stress).
+    fn wake_by_force(&mut self, gravity: &Vector3<f64>) {
         let g = gravity.norm();
-        let m = 1.0 / self.cable.node_inv_mass;
-        let weight = m * g;
-        let mu = self.friction.board.max(self.friction.fixture);
-        for k in 0..self.cable.nodes() {
+        let up = if g > 0.0 { -gravity / g } else { Vector3::z() };
+        let weight = g / self.cable.node_inv_mass;
+        let mu = self.friction.board.min(self.friction.fixture);
+        let n = self.cable.nodes();
+        let mut k = 0;
+        while k < n {
             if !self.sleep.asleep[k] {
+                k += 1;
                 continue;
             }
-            let r = self.cable.reaction[k] / (h * h);
-            let up = -gravity / g.max(1e-12);
-            let lift = r.dot(&up);
-            let horizontal = (r - up * lift).norm();
-            let normal = (weight - lift).max(0.0);
-            if lift > weight || horizontal > mu * normal {
-                self.wake(k);
+            let a = k;
+            while k < n && self.sleep.asleep[k] {
+                k += 1;
+            }
+            let b = k - 1;
+            let held = (b - a + 1).min(WAKE_FRICTION_NODES) as f64;
+            for (e, outside) in [(a, a.checked_sub(1)), (b, Some(b + 1).filter(|o| *o < n))] {
+                let r = self.sleep.force[e];
+                let lift = r.dot(&up);
+                let horizontal = (r - up * lift).norm();
+                let moving = outside.is_some_and(|o| self.cable.v[o].norm() > WAKE_SPEED_M_PER_S);
+                let lifted = lift > 2.0 * weight;
+                let pushed = horizontal > mu * weight * held + WAKE_FORCE_TOLERANCE_N;
+                if moving || lifted || pushed {
+                    if self.sleep.asleep[e] {
+                        self.sleep.wakes[if lifted {
+                            0
+                        } else if pushed {
+                            1
+                        } else {
+                            2
+                        }] += 1;
+                    }
+                    self.wake(e);
+                }
             }
         }
+        let mut forces = std::mem::take(&mut self.sleep.force);
         if let Some(p) = &mut self.cable.plug {
             if !p.awake {
-                let k = self.cable.x.len() - 1;
-                let r = self.cable.reaction[k] / (h * h);
-                let weight = spec::plug::MASS_KG * g;
-                if r.norm() > 0.5 * self.friction.board * weight {
+                let r = forces[n - 1];
+                let plug_weight = spec::plug::MASS_KG * g;
+                if r.dot(&up) > plug_weight || r.norm() > mu * plug_weight {
                     p.awake = true;
                     self.sleep.plug_calm = 0;
                 }
             }
         }
+        for f in forces.iter_mut() {
+            *f = Vector3::zeros();
+        }
+        self.sleep.force = forces;
     }
 
     fn wake_near_movers(&mut self, tcp0: &Isometry3<f64>, tcp1: &Isometry3<f64>, width: f64) {
@@ -710,16 +781,24 @@ impl World {
                 }
             }
         }
+        let finger_zones = 4;
         let mut plug_near = false;
         for k in 0..self.cable.nodes() {
             let x = Point3::from(self.cable.x[k]);
-            let near = zones.iter().any(|z| z.contains_local_point(&x));
-            if near {
+            let is_plug = self.cable.is_plug_node(k);
+            // The plug's own zone does not wake the plug.
+            let zones_here = if is_plug {
+                &zones[..finger_zones]
+            } else {
+                &zones[..]
+            };
+            if zones_here.iter().any(|z| z.contains_local_point(&x)) {
                 if self.sleep.asleep[k] {
+                    self.sleep.wakes[2] += 1;
                     self.wake(k);
                 }
                 self.sleep.calm[k] = 0;
-                if self.cable.is_plug_node(k) {
+                if is_plug {
                     plug_near = true;
                 }
             }

@@ -370,11 +370,30 @@ fn cable_pulled_around_a_peg_stays_under_the_cap() {
         "the cable turned only {} deg round the peg",
         turned.to_degrees()
     );
-    // Pull up and away: the held point rises above the cap's top.
-    for _ in 0..1000 {
-        world.holders[0].target_in_board_m.z += 0.05 * world.config.dt_s;
+    // Take up the slack: draw the held point away from the peg until the cable
+    // pulls back with 1 N.
+    for _ in 0..3000 {
+        if world.holders[0].force_n.norm() > 1.0 {
+            break;
+        }
+        let away = world.holders[0].target_in_board_m - centre;
+        let away = Vector3::new(away.x, away.y, 0.0).normalize();
+        world.holders[0].target_in_board_m += away * (0.02 * world.config.dt_s);
+        world.step();
+    }
+    println!(
+        "taut: {:.2} N on the held point",
+        world.holders[0].force_n.norm()
+    );
+    // Pull up and away: the held point rises above the cap's top, as long as
+    // the pull stays under 20 N.
+    for _ in 0..2000 {
+        if world.holders[0].force_n.norm() < 20.0 {
+            world.holders[0].target_in_board_m.z += 0.05 * world.config.dt_s;
+        }
         world.step();
         let highest = highest_near_peg(&world, &centre);
+
         assert!(
             highest < spec::pivot::SHAFT_HEIGHT_M,
             "pulled up, the cable rose to z = {highest} near the shaft, over the cap's underside"
@@ -384,6 +403,22 @@ fn cable_pulled_around_a_peg_stays_under_the_cap() {
         "pulled up with {:.2} N on the held point",
         world.holders[0].force_n.norm()
     );
+    // Then from almost straight above: the held point goes to 2 cm from the axis
+    // and 8 cm up, so the cable runs up the shaft into the cap.
+    let from = world.holders[0].target_in_board_m;
+    let dir = Vector3::new(from.x - centre.x, from.y - centre.y, 0.0).normalize();
+    let to = centre + dir * 0.02 + Vector3::new(0.0, 0.0, 0.08);
+    for step in 0..=3000 {
+        if world.holders[0].force_n.norm() < 20.0 {
+            world.holders[0].target_in_board_m = from + (to - from) * (step as f64 / 3000.0);
+        }
+        world.step();
+        let highest = highest_near_peg(&world, &centre);
+        assert!(
+            highest < spec::pivot::SHAFT_HEIGHT_M,
+            "pulled from above, the cable rose to z = {highest} near the shaft, over the cap's underside"
+        );
+    }
     let pulled_high = highest_near_peg(&world, &centre);
     println!(
         "pulled up: highest point near the shaft z = {pulled_high:.4} (cap underside at {})",

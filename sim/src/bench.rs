@@ -1,0 +1,303 @@
+//! The simulator's real-time factor on one core.
+//!
+//! [`real_time_factor`] runs a whole scenario (a task and a seed: every fixture,
+//! the 1 m cable, the plug) through its `hw` rig exactly as a control loop would,
+//! with every sensor rendering, and times it on the wall clock (the one place in
+//! the crate that reads it: measuring, not simulating).
+//!
+//! # What runs
+//! - The control loop streams a TCP target at 500 Hz and advances the clock
+//!   2 ms at a time; it reads the arm state, the newest tactile frame and the
+//!   ground-truth tactile state every cycle.
+//! - GelSight frames are synthesised at 60 Hz (inside the physics step).
+//! - The Kinect captures a cloud every [`CAMERA_PERIOD_S`] of simulated time.
+//! - The motion, repeated until the time is up: pick the cable point 0.5 m from
+//!   the clamp (then 0.1 m further each cycle); move 3 cm above it with T's x along
+//!   the cable at 0.08 m/s; open to 30 mm; descend until the fingertips are
+//!   0.5 mm over the board; grasp at 15 N; lift 4 cm while pulling 5 cm
+//!   away from the clamp side; carry the cable 10 cm sideways; release to 30 mm;
+//!   rise 5 cm. A protective stop is reset and the cycle starts over.
+
+use std::time::Instant;
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use cablebt_core::Task;
+use cablebt_core::frames::base_from_board;
+use cablebt_hw::{ArmMode, OpState, Operation};
+
+use crate::cell::SimCell;
+use crate::scenario::cable_segment_length_m;
+use crate::snapshot::Scenario;
+use crate::world::SimConfig;
+
+/// Simulated time between two camera captures in the bench, s (the cell's
+/// perception takes a cloud when it parses the board and between primitives,
+/// not continuously).
+pub const CAMERA_PERIOD_S: f64 = 5.0;
+/// Control loop period of the bench, s (500 Hz streaming).
+pub const CONTROL_PERIOD_S: f64 = 0.002;
+/// TCP speed of the scripted motion, m/s.
+pub const MOTION_SPEED_M_PER_S: f64 = 0.08;
+
+/// What a bench run measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchReport {
+    /// Simulated seconds over wall seconds, median over the runs.
+    pub real_time_factor: f64,
+    /// Median wall time of a run, s.
+    pub median_wall_s: f64,
+    /// Wall time of each run, s.
+    pub wall_s: Vec<f64>,
+    /// Simulated time of each run, s.
+    pub sim_seconds: f64,
+    /// Physics steps a run.
+    pub steps: u64,
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Substeps a step.
+    pub substeps: usize,
+    /// Rod segments.
+    pub segments: usize,
+    /// Fixtures on the board.
+    pub fixtures: usize,
+    /// GelSight frames synthesised a run.
+    pub tactile_frames: u64,
+    /// Kinect clouds captured a run.
+    pub camera_captures: u64,
+    /// Grasps that took hold in the last run.
+    pub grasps: u32,
+    /// Mean fraction of cable nodes asleep over the last run.
+    pub mean_asleep_fraction: f64,
+    /// The seed.
+    pub seed: u64,
+    /// The board.
+    pub board_id: String,
+    /// Wall time spent in camera captures in the last run, s (part of the factor).
+    pub camera_wall_s: f64,
+    /// Simulated time between camera captures, s.
+    pub camera_period_s: f64,
+    /// Setup time of the cell (settling, static camera render) of the last run,
+    /// wall s; not part of the factor.
+    pub setup_wall_s: f64,
+}
+
+/// Runs the scripted scenario `runs` times for `sim_seconds` each and reports
+/// the real-time factor (median over the runs).
+pub fn real_time_factor(task: &Task, seed: u64, sim_seconds: f64, runs: usize) -> BenchReport {
+    real_time_factor_with(
+        task,
+        seed,
+        sim_seconds,
+        runs,
+        SimConfig::default(),
+        CAMERA_PERIOD_S,
+    )
+}
+
+/// As [`real_time_factor`], with a stepping configuration.
+pub fn real_time_factor_with(
+    task: &Task,
+    seed: u64,
+    sim_seconds: f64,
+    runs: usize,
+    config: SimConfig,
+    camera_period_s: f64,
+) -> BenchReport {
+    let scenario = Scenario::draw(task, seed);
+    let mut wall = Vec::with_capacity(runs.max(1));
+    let mut last = RunStats::default();
+    let mut setup_wall_s = 0.0;
+    for _ in 0..runs.max(1) {
+        let setup = Instant::now();
+        let cell = SimCell::with_config(scenario.clone(), config);
+        setup_wall_s = setup.elapsed().as_secs_f64();
+        let start = Instant::now();
+        last = run_script(&cell, sim_seconds, camera_period_s);
+        wall.push(start.elapsed().as_secs_f64());
+    }
+    let mut sorted = wall.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    BenchReport {
+        real_time_factor: sim_seconds / median,
+        median_wall_s: median,
+        wall_s: wall,
+        sim_seconds,
+        steps: last.steps,
+        dt_s: config.dt_s,
+        substeps: config.substeps,
+        segments: crate::scenario::cable_segment_count(),
+        fixtures: scenario.fixtures.len(),
+        tactile_frames: last.tactile_frames,
+        camera_captures: last.camera_captures,
+        grasps: last.grasps,
+        mean_asleep_fraction: last.asleep_fraction,
+        seed,
+        board_id: task.board_id.clone(),
+        setup_wall_s,
+        camera_wall_s: last.camera_wall_s,
+        camera_period_s,
+    }
+}
+
+#[derive(Debug, Default, Clone)]
+struct RunStats {
+    steps: u64,
+    tactile_frames: u64,
+    camera_captures: u64,
+    grasps: u32,
+    asleep_fraction: f64,
+    camera_wall_s: f64,
+}
+
+#[derive(Debug)]
+enum Phase {
+    Approach,
+    Open(Operation),
+    Descend,
+    Grasp(Operation),
+    Lift,
+    Carry,
+    Release(Operation),
+    Rise,
+}
+
+/// The scripted motion of the module docs, through the rig only.
+fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStats {
+    let rig = cell.rig();
+    let base = base_from_board();
+    let mut stats = RunStats::default();
+    let mut arc_m = 0.5;
+    let mut phase = Phase::Approach;
+    let mut tcp = cell.snapshot().tcp_in_board;
+    let mut waypoint = plan_approach(cell, arc_m);
+    let mut next_camera = 0.0;
+    let mut asleep_sum: f64 = 0.0;
+    let mut samples: f64 = 0.0;
+    let mut t = rig.clock.now_s();
+    let end = t + sim_seconds;
+    while t < end {
+        // Sensors, as a control loop reads them.
+        let _ = rig.arm.state();
+        let _ = rig.tactile.latest_frame();
+        let _ = rig.touch.tactile_state(t);
+        if t >= next_camera {
+            let started = Instant::now();
+            let _ = rig.camera.capture();
+            stats.camera_wall_s += started.elapsed().as_secs_f64();
+            next_camera += camera_period_s;
+        }
+        if matches!(rig.arm.state().map(|s| s.mode), Ok(ArmMode::ProtectiveStop)) {
+            let _ = rig.arm.reset_protective_stop();
+            tcp = cell.snapshot().tcp_in_board;
+            waypoint = tcp * Isometry3::translation(0.0, 0.0, -0.05);
+            phase = Phase::Rise;
+        }
+        let reached = step_towards(&mut tcp, &waypoint, MOTION_SPEED_M_PER_S * CONTROL_PERIOD_S);
+        phase = match phase {
+            Phase::Approach if reached => match rig.gripper.move_to(0.03, 0.1) {
+                Ok(op) => Phase::Open(op),
+                Err(_) => Phase::Approach,
+            },
+            Phase::Open(op) if op.poll().is_done() => {
+                waypoint = Isometry3::from_parts(
+                    Vector3::new(waypoint.translation.x, waypoint.translation.y, 0.0005).into(),
+                    waypoint.rotation,
+                );
+                Phase::Descend
+            }
+            Phase::Descend if reached => match rig.gripper.grasp(15.0, 0.05) {
+                Ok(op) => Phase::Grasp(op),
+                Err(_) => Phase::Descend,
+            },
+            Phase::Grasp(op) => match op.poll() {
+                OpState::Running => Phase::Grasp(op),
+                OpState::Succeeded => {
+                    stats.grasps += 1;
+                    let along = waypoint.rotation * Vector3::x();
+                    waypoint.translation.vector += along * 0.05 + Vector3::new(0.0, 0.0, 0.04);
+                    Phase::Lift
+                }
+                _ => {
+                    waypoint.translation.vector.z += 0.05;
+                    Phase::Rise
+                }
+            },
+            Phase::Lift if reached => {
+                let side = waypoint.rotation * Vector3::y();
+                waypoint.translation.vector += side * 0.10;
+                Phase::Carry
+            }
+            Phase::Carry if reached => match rig.gripper.release(0.03, 0.1) {
+                Ok(op) => Phase::Release(op),
+                Err(_) => Phase::Carry,
+            },
+            Phase::Release(op) if op.poll().is_done() => {
+                waypoint.translation.vector.z += 0.05;
+                Phase::Rise
+            }
+            Phase::Rise if reached => {
+                arc_m += 0.1;
+                if arc_m > 0.9 {
+                    arc_m = 0.3;
+                }
+                waypoint = plan_approach(cell, arc_m);
+                Phase::Approach
+            }
+            other => other,
+        };
+        let _ = rig.arm.stream_pose(&(base * tcp));
+        t += CONTROL_PERIOD_S;
+        let _ = rig.clock.advance_to(t);
+        cell.with_state(|s| {
+            asleep_sum += s.world.asleep_count() as f64 / s.world.cable.nodes() as f64;
+        });
+        samples += 1.0;
+    }
+    cell.with_state(|s| {
+        stats.steps = s.world.steps;
+        stats.tactile_frames = s.tactile_frames;
+        stats.camera_captures = s.camera_captures;
+    });
+    stats.asleep_fraction = asleep_sum / samples.max(1.0);
+    stats
+}
+
+/// 3 cm above the cable point `arc_m` from the clamp, T's x along the cable,
+/// pointing down.
+fn plan_approach(cell: &SimCell, arc_m: f64) -> Isometry3<f64> {
+    let snap = cell.snapshot();
+    let line = &snap.cable_centreline_in_board_m;
+    let k = ((arc_m / cable_segment_length_m()).round() as usize).clamp(1, line.len() - 2);
+    let p = line[k];
+    let d = line[k + 1] - line[k - 1];
+    let yaw = d.y.atan2(d.x);
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * down;
+    Isometry3::from_parts(Vector3::new(p.x, p.y, 0.03).into(), rotation)
+}
+
+/// Moves `tcp` toward `target` by at most `max_step_m` (and a proportional turn);
+/// returns whether it has arrived.
+fn step_towards(tcp: &mut Isometry3<f64>, target: &Isometry3<f64>, max_step_m: f64) -> bool {
+    let d = target.translation.vector - tcp.translation.vector;
+    let dist = d.norm();
+    let angle = tcp.rotation.angle_to(&target.rotation);
+    let max_turn = 0.5 * CONTROL_PERIOD_S;
+    let f_lin = if dist > max_step_m {
+        max_step_m / dist
+    } else {
+        1.0
+    };
+    let f_ang = if angle > max_turn {
+        max_turn / angle
+    } else {
+        1.0
+    };
+    let f = f_lin.min(f_ang);
+    tcp.translation.vector += d * f;
+    tcp.rotation = tcp.rotation.slerp(&target.rotation, f);
+    f >= 1.0
+}
