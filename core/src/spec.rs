@@ -340,10 +340,6 @@ pub mod sim_model {
     /// twist, s (choice: the first bending mode of a 0.1 m overhang, about 8 Hz, is
     /// damped at about a quarter of critical).
     pub const CABLE_BEND_DAMPING_S: f64 = 0.01;
-    /// Curvature up to which the cable bends elastically; beyond it the cable
-    /// takes a permanent set (perfectly plastic), 1/m (choice: bends tighter
-    /// than a 0.1 m radius leave a memory, as a USB cable's copper strands do).
-    pub const CABLE_YIELD_CURVATURE_PER_M: f64 = 10.0;
     /// Damping of the cable's and plug's absolute motion (air, internal losses), 1/s.
     pub const AIR_DAMPING_PER_S: f64 = 0.5;
     /// Radial stiffness of the cable pinched between flat fingers, N/m (choice:
@@ -372,4 +368,33 @@ pub mod sim_model {
     pub const PAD_CENTRE_Z_IN_TCP_M: f64 = -0.0075;
     /// Pad size along P's x (T's x) and P's y (T's z), m.
     pub const PAD_SIZE_M: [f64; 2] = [0.020, 0.015];
+}
+
+/// The goal layout: the cable routed through every fixture as a person would
+/// leave it (choices; see `sim/README.md`, "Goal layout").
+pub mod goal_layout {
+    /// Bend radius of the cable where it turns freely on the board between
+    /// fixtures, m.
+    pub const BEND_RADIUS_M: f64 = 0.025;
+    /// Bend radius of the two arcs that lift the cable from the board into the
+    /// plug standing in the connector, m.
+    pub const PLUG_BEND_RADIUS_M: f64 = 0.020;
+    /// Angle above the board of the straight rise between those two arcs, rad (70 degrees).
+    pub const PLUG_RISE_ANGLE_RAD: f64 = 70.0 * std::f64::consts::PI / 180.0;
+    /// Arc length over which the cable climbs from the board onto a slot's
+    /// channel floor (and back down after it), m.
+    pub const SLOT_RAMP_LENGTH_M: f64 = 0.020;
+    /// Straight stretches between fixtures shorter than this carry no slack, m.
+    pub const MIN_SLACK_STRETCH_M: f64 = 0.040;
+    /// Slack stays this far from every fixture's footprint (beyond the cable's
+    /// radius) and from the board's edges, m.
+    pub const SLACK_CLEARANCE_M: f64 = 0.004;
+    /// Spacing of the goal centreline's points, m.
+    pub const POINT_SPACING_M: f64 = 0.001;
+    /// A stretch carrying slack stays straight this far from each end, m.
+    pub const SLACK_LEAD_M: f64 = 0.010;
+    /// Bend radius of the arcs of a slack bump, m.
+    pub const SLACK_BEND_RADIUS_M: f64 = 0.030;
+    /// The steepest a slack bump turns off its stretch, rad (85 degrees).
+    pub const SLACK_MAX_ANGLE_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
 }

@@ -155,7 +155,10 @@ impl<'a> Fields<'a> {
             ));
         };
         for key in map.keys() {
-            if !known.iter().any(|(json, proto)| key == json || key == proto) {
+            if !known
+                .iter()
+                .any(|(json, proto)| key == json || key == proto)
+            {
                 let names: Vec<&str> = known.iter().map(|(json, _)| *json).collect();
                 return Err(TaskFileError::field(
                     &join(path, key),
@@ -169,7 +172,11 @@ impl<'a> Fields<'a> {
     /// The field's value and its path, or `None` when absent or null.
     fn get(&self, json: &str, proto: &str) -> Result<Option<(&'a Value, String)>, TaskFileError> {
         let a = self.map.get(json).filter(|v| !v.is_null());
-        let b = self.map.get(proto).filter(|v| !v.is_null()).filter(|_| json != proto);
+        let b = self
+            .map
+            .get(proto)
+            .filter(|v| !v.is_null())
+            .filter(|_| json != proto);
         match (a, b) {
             (Some(_), Some(_)) => Err(TaskFileError::field(
                 &join(self.path, json),
@@ -232,7 +239,12 @@ fn fixture_from_value(value: &Value, path: &str) -> Result<Fixture, TaskFileErro
     let fields = Fields::new(
         path,
         value,
-        &[("id", "id"), ("type", "type"), ("pose", "pose"), ("wrap", "wrap")],
+        &[
+            ("id", "id"),
+            ("type", "type"),
+            ("pose", "pose"),
+            ("wrap", "wrap"),
+        ],
     )?;
     let id = match fields.get("id", "id")? {
         Some((v, p)) => string(v, &p)?,
@@ -276,7 +288,11 @@ fn fixture_from_value(value: &Value, path: &str) -> Result<Fixture, TaskFileErro
 fn pose_from_value(value: &Value, path: &str) -> Result<Pose2D, TaskFileError> {
     let fields = Fields::new(path, value, &[("x", "x"), ("y", "y"), ("yaw", "yaw")])?;
     let mut pose = Pose2D::default();
-    for (name, slot) in [("x", &mut pose.x), ("y", &mut pose.y), ("yaw", &mut pose.yaw)] {
+    for (name, slot) in [
+        ("x", &mut pose.x),
+        ("y", &mut pose.y),
+        ("yaw", &mut pose.yaw),
+    ] {
         if let Some((v, p)) = fields.get(name, name)? {
             *slot = double(v, &p)?;
         }
@@ -311,7 +327,10 @@ fn double(value: &Value, path: &str) -> Result<f64, TaskFileError> {
                 .filter(|_| text.trim() == text)
                 .ok_or_else(|| bad(format!("expected a number, found the string {s:?}"))),
         },
-        other => Err(bad(format!("expected a number, found {}", type_name(other)))),
+        other => Err(bad(format!(
+            "expected a number, found {}",
+            type_name(other)
+        ))),
     }
 }
 
@@ -333,7 +352,10 @@ fn enum_value<T: Copy>(
             .find(|(name, _, _)| name == s)
             .map(|(_, _, v)| Some(*v))
             .ok_or_else(|| {
-                TaskFileError::field(path, format!("unknown value {s:?} (expected one of {})", names()))
+                TaskFileError::field(
+                    path,
+                    format!("unknown value {s:?} (expected one of {})", names()),
+                )
             }),
         Value::Number(n) => match n.as_i64() {
             Some(0) => Ok(None),
@@ -342,11 +364,18 @@ fn enum_value<T: Copy>(
                 .find(|(_, number, _)| *number == k)
                 .map(|(_, _, v)| Some(*v))
                 .ok_or_else(|| TaskFileError::field(path, format!("unknown enum number {k}"))),
-            None => Err(TaskFileError::field(path, format!("enum number {n} is not an integer"))),
+            None => Err(TaskFileError::field(
+                path,
+                format!("enum number {n} is not an integer"),
+            )),
         },
         other => Err(TaskFileError::field(
             path,
-            format!("expected an enum name ({}), found {}", names(), type_name(other)),
+            format!(
+                "expected an enum name ({}), found {}",
+                names(),
+                type_name(other)
+            ),
         )),
     }
 }

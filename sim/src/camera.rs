@@ -192,6 +192,14 @@ impl Solid {
         )
     }
 
+    /// Distance from a point of B to the solid, m (0 inside it).
+    pub fn distance_to_point_in_board(&self, point_in_board: &Point3<f64>) -> f64 {
+        let local = self
+            .board_from_solid
+            .inverse_transform_point(point_in_board);
+        self.shape.shape().distance_to_local_point(&local, true)
+    }
+
     /// Whether a point of B lies inside the solid.
     pub fn contains_point_in_board(&self, point_in_board: &Point3<f64>) -> bool {
         let local = self
@@ -564,7 +572,7 @@ impl Projection {
             let first = (lo - 0.5).ceil().max(0.0);
             let last = (hi - 0.5).floor().min(f64::from(n) - 1.0);
             // Both are whole numbers inside [0, n - 1] here, so the casts are exact.
-            (first <= last).then(|| (first as u32, last as u32))
+            (first <= last).then_some((first as u32, last as u32))
         };
         let (i0, i1) = range(umin, umax, width)?;
         let (j0, j1) = range(vmin, vmax, height)?;

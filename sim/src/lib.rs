@@ -1,13 +1,14 @@
 #![doc = include_str!("../README.md")]
 
 pub mod arm;
-pub mod bench;
 pub mod cable;
 pub mod camera;
-pub mod cell;
 pub mod contacts;
 pub mod gelsight;
+pub mod goal;
 pub mod gripper;
+pub mod ply;
+pub mod render;
 pub mod scenario;
 pub mod snapshot;
 pub mod statics;
