@@ -13,25 +13,24 @@ use crate::convert::task_from_proto;
 #[non_exhaustive]
 pub enum TaskFileError {
     /// The file could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
+        /// The cause (shown in the message, so not chained as a source).
+        error: std::io::Error,
     },
     /// The text is not the proto3 JSON of a `Task`; `field` is where parsing
     /// failed (e.g. `route[2].type` for an unknown fixture type).
-    #[error("{}not a cablebt.v1.Task in proto3 JSON: at {field}: {source}", origin(.path))]
+    #[error("{}not a cablebt.v1.Task in proto3 JSON: at {field}: {error}", origin(.path))]
     Json {
         /// The file, if read from one.
         path: Option<PathBuf>,
         /// The JSON path where parsing failed (`.` for the top level).
         field: String,
-        /// The parser's message, with line and column.
-        #[source]
-        source: serde_json::Error,
+        /// The parser's message, with line and column (shown in the message,
+        /// so not chained as a source).
+        error: serde_json::Error,
     },
     /// The task parsed but a fixture lacks its pose (reported with the task's
     /// other validation failures).
@@ -61,25 +60,25 @@ fn join(errors: &[ValidationError]) -> String {
 /// Parses a task from its proto3 JSON text (not yet validated beyond the
 /// poses being present).
 pub fn parse_task_json(text: &str) -> Result<Task, TaskFileError> {
-    let wire = parse_wire(text).map_err(|(field, source)| TaskFileError::Json {
+    let wire = parse_wire(text).map_err(|(field, error)| TaskFileError::Json {
         path: None,
         field,
-        source,
+        error,
     })?;
     task_from_proto(&wire).map_err(|errors| TaskFileError::Invalid { path: None, errors })
 }
 
 /// Reads and parses a task file.
 pub fn read_task_file(path: &Path) -> Result<Task, TaskFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TaskFileError::Io {
+    let text = std::fs::read_to_string(path).map_err(|error| TaskFileError::Io {
         path: path.to_owned(),
-        source,
+        error,
     })?;
     parse_task_json(&text).map_err(|e| match e {
-        TaskFileError::Json { field, source, .. } => TaskFileError::Json {
+        TaskFileError::Json { field, error, .. } => TaskFileError::Json {
             path: Some(path.to_owned()),
             field,
-            source,
+            error,
         },
         TaskFileError::Invalid { errors, .. } => TaskFileError::Invalid {
             path: Some(path.to_owned()),

@@ -262,6 +262,14 @@ async fn execution_runs_to_success_on_the_mock_and_watchers_replay_its_log() {
     assert_eq!(execution.event_count, events.len() as u64);
     assert_eq!(execution.tick_count, result.tick_count);
     assert!(execution.elapsed_s > 1.0, "elapsed {}", execution.elapsed_s);
+    // One tick a period of rig time: 250 Hz.
+    let period_s = 1.0 / crate::harness::fast().rate_hz;
+    assert!(
+        (execution.elapsed_s - execution.tick_count as f64 * period_s).abs() < 1e-6,
+        "{} s for {} ticks",
+        execution.elapsed_s,
+        execution.tick_count
+    );
 
     let tree = client
         .get_tree(v1::GetTreeRequest {
@@ -521,5 +529,108 @@ async fn unknown_executions_are_not_found_and_skills_are_listed() {
             .all(|p| p.direction() != v1::PortDirection::Unspecified)
     );
     assert!(skills.nodes.iter().any(|s| s.name == "Sequence"));
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_watcher_that_does_not_read_never_holds_up_the_loop() {
+    let server = TestServer::start().await;
+    let mut client = server.client().await;
+    let id = client
+        .start_execution(start_request(example_task()))
+        .await
+        .unwrap()
+        .into_inner()
+        .execution_id;
+    // Open a stream and read nothing from it while the run goes on: far more
+    // events than any buffer holds are recorded meanwhile.
+    let mut stalled = client
+        .watch_execution(v1::WatchExecutionRequest {
+            execution_id: id.clone(),
+            from_sequence: 0,
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let done = async {
+        loop {
+            let execution = client
+                .get_execution(v1::GetExecutionRequest {
+                    execution_id: id.clone(),
+                })
+                .await
+                .unwrap()
+                .into_inner()
+                .execution
+                .unwrap();
+            if execution.state() == v1::ExecutionState::Succeeded {
+                return execution;
+            }
+            assert_ne!(
+                execution.state(),
+                v1::ExecutionState::Aborted,
+                "{execution:?}"
+            );
+            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+        }
+    };
+    let execution = tokio::time::timeout(crate::harness::EVENT_TIMEOUT, done)
+        .await
+        .expect("the run never ended while a watcher stalled");
+    assert!(
+        execution.event_count > 1000,
+        "only {} events",
+        execution.event_count
+    );
+
+    // The stalled watcher then gets every event, in order, from the log.
+    let mut sequences = Vec::new();
+    while let Some(event) = stalled.message().await.unwrap() {
+        sequences.push(event.sequence);
+    }
+    assert_eq!(sequences, (0..execution.event_count).collect::<Vec<_>>());
+    server.stop().await;
+}
+
+/// The plain cell-like mock has no board or pegs to feel: the first pivot's
+/// tuck never finds the board and the run aborts with the tree's own reason.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_failing_tree_aborts_with_its_failure_reason() {
+    let server = TestServer::start_with(
+        cablebt_hw::mock::MockRig::cell_like(),
+        crate::harness::fast(),
+    )
+    .await;
+    let mut client = server.client().await;
+    let id = client
+        .start_execution(start_request(example_task()))
+        .await
+        .unwrap()
+        .into_inner()
+        .execution_id;
+    let events = collect_events(&mut client, &id, 0).await;
+    let result = final_result(&events);
+    assert_eq!(result.state(), v1::ExecutionState::Aborted);
+    assert!(
+        result.failure_reason.contains("route[2] pivot peg-1"),
+        "the reason does not name where it failed: {}",
+        result.failure_reason
+    );
+    let last_primitive = events.iter().rev().find_map(|e| match &e.event {
+        Some(Event::PrimitiveFinished(p)) => Some((p.primitive.clone()?.fixture_id, p.status())),
+        _ => None,
+    });
+    assert_eq!(
+        last_primitive,
+        Some(("peg-1".to_owned(), v1::NodeStatus::Failure))
+    );
+    let execution = client
+        .get_execution(v1::GetExecutionRequest { execution_id: id })
+        .await
+        .unwrap()
+        .into_inner()
+        .execution
+        .unwrap();
+    assert_eq!(execution.failure_reason, result.failure_reason);
     server.stop().await;
 }

@@ -85,3 +85,99 @@ fn tree_show_refuses_an_invalid_task() {
     assert_eq!(out.status.code(), Some(1));
     assert!(text(&out.stderr).contains("route[2].pose.x"));
 }
+
+#[test]
+fn serve_refuses_a_config_with_an_unknown_field() {
+    let config = repo("tests/data/bad_config.json");
+    let out = cablebt(&[
+        "serve",
+        "--listen",
+        "127.0.0.1:0",
+        "--config",
+        config.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(stderr.contains("unknown field `rate`"), "{stderr}");
+}
+
+/// `cablebt serve` answers health checks on the address it logs.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn serve_listens_and_answers_health_checks() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cablebt"))
+        .args(["serve", "--listen", "127.0.0.1:0"])
+        .env("RUST_LOG", "info")
+        .env("NO_COLOR", "1")
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let address = tokio::task::spawn_blocking(move || {
+        for line in BufReader::new(stderr).lines().take(50) {
+            let line = line.unwrap();
+            if let Some(rest) = line.split("address=").nth(1) {
+                return Some(rest.trim().to_owned());
+            }
+        }
+        None
+    });
+    let address = tokio::time::timeout(std::time::Duration::from_secs(60), address)
+        .await
+        .expect("cablebt serve never logged its address")
+        .unwrap()
+        .expect("cablebt serve ended without logging its address");
+
+    let channel = tonic::transport::Endpoint::from_shared(format!("http://{address}"))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let status = tonic_health::pb::health_client::HealthClient::new(channel)
+        .check(tonic_health::pb::HealthCheckRequest {
+            service: "cablebt.v1.SkillServer".into(),
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .status();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(
+        status,
+        tonic_health::pb::health_check_response::ServingStatus::Serving
+    );
+}
+
+/// The core crate's own reader of task files (used by the simulator) and the
+/// API's pbjson mapping read every shipped task the same.
+#[test]
+fn both_task_file_readers_agree_on_every_shipped_task() {
+    let mut files = vec![repo("examples/task.json")];
+    if let Ok(entries) = std::fs::read_dir(repo("boards")) {
+        files.extend(
+            entries
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "json")),
+        );
+    }
+    for file in files {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let Ok(by_core) = cablebt_core::taskfile::parse_task_json(&text) else {
+            // Not a task file (a board may hold scenes too); the API reader
+            // must refuse it as well.
+            assert!(
+                cablebt::task_file::parse_task_json(&text).is_err(),
+                "{} reads as a task only through pbjson",
+                file.display()
+            );
+            continue;
+        };
+        let by_api = cablebt::task_file::parse_task_json(&text)
+            .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        assert_eq!(by_api, by_core, "{} reads differently", file.display());
+    }
+}
