@@ -156,3 +156,55 @@ pub enum EventKind {
     /// The execution ended; always the last event.
     Finished(ExecutionResult),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn events_round_trip_through_json_for_recorders() {
+        let events = [
+            Event {
+                sequence: 0,
+                tick: 0,
+                time_s: 0.0,
+                kind: EventKind::StateChanged {
+                    previous: None,
+                    state: ExecutionState::Accepted,
+                    reason: None,
+                },
+            },
+            Event {
+                sequence: 1,
+                tick: 3,
+                time_s: 0.012,
+                kind: EventKind::NodeStatus {
+                    node_id: 7,
+                    name: "down to the grasp".into(),
+                    previous: NodeStatus::Running,
+                    status: NodeStatus::Idle,
+                    detail: Some("halted: cancelled".into()),
+                },
+            },
+            Event {
+                sequence: 2,
+                tick: 3,
+                time_s: 0.012,
+                kind: EventKind::Finished(ExecutionResult {
+                    state: ExecutionState::Canceled,
+                    failure_reason: Some("cancel requested".into()),
+                    progress: Progress {
+                        primitives_done: 1,
+                        primitives_total: 6,
+                    },
+                    tick_count: 3,
+                    elapsed_s: 0.012,
+                }),
+            },
+        ];
+        let json = serde_json::to_string(&events).unwrap();
+        assert!(json.contains(r#""event":"node_status""#), "{json}");
+        let back: Vec<Event> = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, events);
+    }
+}

@@ -634,3 +634,58 @@ async fn a_failing_tree_aborts_with_its_failure_reason() {
     assert_eq!(execution.failure_reason, result.failure_reason);
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_rig_clock_failure_aborts_with_the_device_error() {
+    let mock = scripted_mock();
+    mock.clock.fail_next(cablebt_hw::HwError::Communication {
+        device: cablebt_hw::Device::Clock,
+        detail: "RTDE link dropped".into(),
+    });
+    let server = TestServer::start_with(mock, crate::harness::fast()).await;
+    let mut client = server.client().await;
+    let id = client
+        .start_execution(start_request(example_task()))
+        .await
+        .unwrap()
+        .into_inner()
+        .execution_id;
+    let result = final_result(&collect_events(&mut client, &id, 0).await);
+    assert_eq!(result.state(), v1::ExecutionState::Aborted);
+    assert!(
+        result.failure_reason.contains("rig clock") && result.failure_reason.contains("RTDE"),
+        "{}",
+        result.failure_reason
+    );
+    // The cell is free again.
+    client
+        .start_execution(start_request(example_task()))
+        .await
+        .unwrap();
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_execution_over_its_time_limit_is_aborted() {
+    let control = cablebt::ControlConfig {
+        max_duration_s: 1.0,
+        ..crate::harness::fast()
+    };
+    let server = TestServer::start_with(scripted_mock(), control).await;
+    let mut client = server.client().await;
+    let id = client
+        .start_execution(start_request(example_task()))
+        .await
+        .unwrap()
+        .into_inner()
+        .execution_id;
+    let result = final_result(&collect_events(&mut client, &id, 0).await);
+    assert_eq!(result.state(), v1::ExecutionState::Aborted);
+    assert!(
+        result.failure_reason.contains("1.0 s"),
+        "{}",
+        result.failure_reason
+    );
+    assert_eq!(result.tick_count, 250, "1 s at 250 Hz");
+    server.stop().await;
+}
