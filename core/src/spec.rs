@@ -340,6 +340,10 @@ pub mod sim_model {
     /// twist, s (choice: the first bending mode of a 0.1 m overhang, about 8 Hz, is
     /// damped at about a quarter of critical).
     pub const CABLE_BEND_DAMPING_S: f64 = 0.01;
+    /// Curvature up to which the cable bends elastically; beyond it the cable
+    /// takes a permanent set (perfectly plastic), 1/m (choice: bends tighter
+    /// than a 0.1 m radius leave a memory, as a USB cable's copper strands do).
+    pub const CABLE_YIELD_CURVATURE_PER_M: f64 = 10.0;
     /// Damping of the cable's and plug's absolute motion (air, internal losses), 1/s.
     pub const AIR_DAMPING_PER_S: f64 = 0.5;
     /// Radial stiffness of the cable pinched between flat fingers, N/m (choice:

@@ -1,8 +1,10 @@
 #![doc = include_str!("../README.md")]
 
 pub mod arm;
+pub mod bench;
 pub mod cable;
 pub mod camera;
+pub mod cell;
 pub mod contacts;
 pub mod gelsight;
 pub mod goal;
