@@ -3,7 +3,9 @@
 //! An [`Execution`] keeps its whole event log in memory: the control loop appends
 //! to it and bumps a `tokio::sync::watch` counter, which never waits on anyone;
 //! each watcher reads the log from where it is at its own pace, so a slow one
-//! falls behind and catches up from the log, and the loop is never held up.
+//! falls behind and catches up from the log, and the loop is never held up by
+//! it. The log's lock is held only to append one tick's events or to copy one
+//! bounded batch ([`EVENT_BATCH`]) for a watcher.
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
@@ -21,6 +23,10 @@ use crate::control;
 use crate::error::ApiError;
 use crate::events::{Event, EventKind, ExecutionResult, ExecutionState, PrimitiveRef, Progress};
 use crate::plan::{Plan, SkillSet};
+
+/// Most events handed to a watcher per read of the log, which bounds how long
+/// a reader holds the lock the control loop appends under.
+pub const EVENT_BATCH: usize = 512;
 
 /// An execution's state at one moment.
 #[derive(Debug, Clone, PartialEq)]
@@ -364,14 +370,17 @@ impl Execution {
         }
     }
 
-    /// The recorded events from sequence `from` on, and whether the log is
-    /// complete (the execution has ended, so no more will come).
+    /// The recorded events from sequence `from` on, at most [`EVENT_BATCH`] of
+    /// them, and whether they are the whole rest of a finished log (so no more
+    /// will come).
     pub fn events_from(&self, from: u64) -> (Vec<Arc<Event>>, bool) {
         let log = self.log.lock();
         let start = usize::try_from(from)
             .unwrap_or(usize::MAX)
             .min(log.events.len());
-        (log.events[start..].to_vec(), log.state.is_terminal())
+        let end = start.saturating_add(EVENT_BATCH).min(log.events.len());
+        let complete = log.state.is_terminal() && end == log.events.len();
+        (log.events[start..end].to_vec(), complete)
     }
 
     /// A receiver that changes whenever an event is recorded (its value is the
@@ -646,6 +655,31 @@ mod tests {
             matches!(refused, ApiError::AlreadyFinished { .. }),
             "{refused}"
         );
+    }
+
+    #[test]
+    fn long_logs_are_read_in_bounded_batches() {
+        let plan = example_plan();
+        let execution = Execution::new("e-5".into(), "b".into(), &plan, 0.0);
+        assert!(execution.begin(0.0));
+        let node = plan.nodes[1].id;
+        for tick in 1..=600u64 {
+            let (previous, status) = if tick % 2 == 1 {
+                (NodeStatus::Idle, NodeStatus::Running)
+            } else {
+                (NodeStatus::Running, NodeStatus::Idle)
+            };
+            let now_s = tick as f64 * 0.004;
+            execution.record_tick(tick, now_s, vec![trace(tick, node, previous, status)]);
+        }
+        execution.finish(ExecutionState::Succeeded, None, 2.4);
+        let total = execution.snapshot().event_count as usize;
+        let (first, complete) = execution.events_from(0);
+        assert_eq!(first.len(), EVENT_BATCH);
+        assert!(!complete, "a partial batch is not the end");
+        let (rest, complete) = execution.events_from(EVENT_BATCH as u64);
+        assert!(complete);
+        assert_eq!(EVENT_BATCH + rest.len(), total);
     }
 
     #[test]

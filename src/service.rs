@@ -197,17 +197,15 @@ async fn follow(
         if complete {
             return;
         }
+        if !events.is_empty() {
+            // There may be more already (a full batch): read on before waiting.
+            continue;
+        }
         tokio::select! {
+            // The counter's sender lives in the execution this task holds, so
+            // it cannot close while this runs; end if it ever does.
             changed = recorded.changed() => {
                 if changed.is_err() {
-                    // The execution is gone (the server is dropping it): send
-                    // whatever is left, then end.
-                    let (rest, _) = execution.events_from(next);
-                    for event in &rest {
-                        if sender.send(Ok(convert::event_to_proto(event))).await.is_err() {
-                            return;
-                        }
-                    }
                     return;
                 }
             }
