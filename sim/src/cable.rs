@@ -315,10 +315,10 @@ pub fn transported_frames(
     let mut d1 = *first_d1;
     for w in points.windows(2) {
         let t = (w[1] - w[0]).normalize();
-        if let Some(pt) = prev_t {
-            if let Some(rot) = UnitQuaternion::rotation_between(&pt, &t) {
-                d1 = rot * d1;
-            }
+        if let Some(pt) = prev_t
+            && let Some(rot) = UnitQuaternion::rotation_between(&pt, &t)
+        {
+            d1 = rot * d1;
         }
         d1 = (d1 - t * d1.dot(&t)).normalize();
         let d2 = t.cross(&d1);

@@ -496,14 +496,13 @@ impl TactileStateSource for GroundTruthTouch {
             s.tactile.latest_frame(now_s)
         };
         let mut seen = self.seen.lock();
-        if let Some(f) = frame {
-            if let Some(truth) = f.ground_truth {
-                if seen.back().is_none_or(|(seq, _, _)| *seq != f.seq) {
-                    seen.push_back((f.seq, f.captured_at_s, truth));
-                    while seen.len() > 2 {
-                        seen.pop_front();
-                    }
-                }
+        if let Some(f) = frame
+            && let Some(truth) = f.ground_truth
+            && seen.back().is_none_or(|(seq, _, _)| *seq != f.seq)
+        {
+            seen.push_back((f.seq, f.captured_at_s, truth));
+            while seen.len() > 2 {
+                seen.pop_front();
             }
         }
         let Some(&(_, stamp_s, truth)) = seen.back() else {

@@ -228,8 +228,8 @@ impl Detector {
                 cuboid.compute_aabb(&f.pose[1]),
             ]
         });
-        for j in 0..cable.segments() {
-            if !seg_awake[j] {
+        for (j, awake) in seg_awake.iter().enumerate().take(cable.segments()) {
+            if !awake {
                 continue;
             }
             let (a, b) = (cable.x[j], cable.x[j + 1]);

@@ -16,6 +16,7 @@ pub mod snapshot;
 pub mod statics;
 pub mod world;
 
+pub use cell::{GroundTruthTouch, SimCell};
 pub use snapshot::{
     CableParams, PadContact, PadContactPoint, PlacedFixture, Scenario, WorldSnapshot,
 };

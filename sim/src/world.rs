@@ -419,9 +419,7 @@ impl World {
             self.grip.member[k] = inside;
             self.grip.active |= inside;
         }
-        if !self.grip.active {
-            self.grip.sliding = false;
-        } else if !was_active {
+        if !self.grip.active || !was_active {
             self.grip.sliding = false;
         }
     }
@@ -743,14 +741,14 @@ impl World {
             }
         }
         let mut forces = std::mem::take(&mut self.sleep.force);
-        if let Some(p) = &mut self.cable.plug {
-            if !p.awake {
-                let r = forces[n - 1];
-                let plug_weight = spec::plug::MASS_KG * g;
-                if r.dot(&up) > plug_weight || r.norm() > mu * plug_weight {
-                    p.awake = true;
-                    self.sleep.plug_calm = 0;
-                }
+        if let Some(p) = &mut self.cable.plug
+            && !p.awake
+        {
+            let r = forces[n - 1];
+            let plug_weight = spec::plug::MASS_KG * g;
+            if r.dot(&up) > plug_weight || r.norm() > mu * plug_weight {
+                p.awake = true;
+                self.sleep.plug_calm = 0;
             }
         }
         for f in forces.iter_mut() {
@@ -768,17 +766,17 @@ impl World {
                 zones.push(cuboid.compute_aabb(pose).loosened(WAKE_DISTANCE_M));
             }
         }
-        if let Some(p) = &self.cable.plug {
-            if p.awake {
-                let shell = p.shell_in_board();
-                for (centre, half) in crate::contacts::plug_boxes() {
-                    let pose = shell * Translation3::from(centre);
-                    zones.push(
-                        Cuboid::new(half)
-                            .compute_aabb(&pose)
-                            .loosened(WAKE_DISTANCE_M),
-                    );
-                }
+        if let Some(p) = &self.cable.plug
+            && p.awake
+        {
+            let shell = p.shell_in_board();
+            for (centre, half) in crate::contacts::plug_boxes() {
+                let pose = shell * Translation3::from(centre);
+                zones.push(
+                    Cuboid::new(half)
+                        .compute_aabb(&pose)
+                        .loosened(WAKE_DISTANCE_M),
+                );
             }
         }
         let finger_zones = 4;
@@ -856,17 +854,17 @@ impl World {
                 self.cable.v[k] = Vector3::zeros();
             }
         }
-        if let Some(p) = &mut self.cable.plug {
-            if p.awake {
-                let calm = p.vel.norm() < SLEEP_SPEED_M_PER_S
-                    && p.omega.norm() < 0.01
-                    && self.sleep.plug_supported;
-                self.sleep.plug_calm = if calm { self.sleep.plug_calm + 1 } else { 0 };
-                if self.sleep.plug_calm >= SLEEP_AFTER_STEPS {
-                    p.awake = false;
-                    p.vel = Vector3::zeros();
-                    p.omega = Vector3::zeros();
-                }
+        if let Some(p) = &mut self.cable.plug
+            && p.awake
+        {
+            let calm = p.vel.norm() < SLEEP_SPEED_M_PER_S
+                && p.omega.norm() < 0.01
+                && self.sleep.plug_supported;
+            self.sleep.plug_calm = if calm { self.sleep.plug_calm + 1 } else { 0 };
+            if self.sleep.plug_calm >= SLEEP_AFTER_STEPS {
+                p.awake = false;
+                p.vel = Vector3::zeros();
+                p.omega = Vector3::zeros();
             }
         }
     }
@@ -926,13 +924,13 @@ impl World {
                 if !aabb.intersects(&s.aabb) {
                     continue;
                 }
-                if let Ok(Some(c)) = contact(pose, &cuboid, &s.pose, s.shape.as_ref(), 0.0) {
-                    if c.dist < 0.0 {
-                        let f = c.normal2.into_inner() * (k_env * -c.dist);
-                        force += f;
-                        torque += (c.point1.coords - origin).cross(&f);
-                        deepest = deepest.max(-c.dist);
-                    }
+                if let Ok(Some(c)) = contact(pose, &cuboid, &s.pose, s.shape.as_ref(), 0.0)
+                    && c.dist < 0.0
+                {
+                    let f = c.normal2.into_inner() * (k_env * -c.dist);
+                    force += f;
+                    torque += (c.point1.coords - origin).cross(&f);
+                    deepest = deepest.max(-c.dist);
                 }
             }
         }
