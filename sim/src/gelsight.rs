@@ -161,6 +161,7 @@ pub struct GelSight {
     marker_rest_m: Vec<Vector2<f64>>,
     /// Marker centres in the last rendered frame, pixel coordinates.
     marker_last_px: Vec<Vector2<f64>>,
+    stamps: MarkerStamps,
     rng: Pcg64,
 }
 
@@ -175,9 +176,10 @@ impl GelSight {
         let mut rng = Pcg64::seed_from_u64(seed);
         let background = lit_gel();
         let marker_rest_m = marker_rest_positions_m();
+        let stamps = MarkerStamps::new(model.marker_darkness);
         let mut reference = background.clone();
         for rest in &marker_rest_m {
-            stamp_marker(&mut reference, &pad_to_pixel(rest), model.marker_darkness);
+            stamps.stamp(&mut reference, &pad_to_pixel(rest));
         }
         let noise = noise_table(&mut rng, model.pixel_noise_sigma);
         let marker_last_px = marker_rest_m.iter().map(pad_to_pixel).collect();
@@ -188,6 +190,7 @@ impl GelSight {
             noise,
             marker_rest_m,
             marker_last_px,
+            stamps,
             rng,
         }
     }
@@ -240,7 +243,7 @@ impl GelSight {
                 px.x += jitter.sample(&mut self.rng);
                 px.y += jitter.sample(&mut self.rng);
             }
-            stamp_marker(&mut rgb, &px, self.model.marker_darkness);
+            self.stamps.stamp(&mut rgb, &px);
             *last_px = px;
         }
         let offset = self.rng.random_range(0..=NOISE_TABLE_LEN - FRAME_BYTES);
@@ -309,6 +312,11 @@ impl GelSightStream {
             self.next_capture_s += period_s;
         }
         true
+    }
+
+    /// Lets the next due capture pass without a frame (a sensor not imaging).
+    pub fn skip_capture(&mut self) {
+        self.next_capture_s += 1.0 / spec::FRAME_RATE_HZ;
     }
 
     /// The newest frame delivered by `now_s`, or `None` before the first.
@@ -501,38 +509,62 @@ fn marker_displacement_m(
     u
 }
 
-/// Brightens and shades the imprint's pixels.
+/// Brightens and shades the imprint's pixels: on each row only the span the
+/// ellipse (plus its rim) covers; inside, the change is linear along the row.
 fn shade_imprint(rgb: &mut [u8], imprint: &Imprint, model: &GelSightModel) {
     let center_px = pad_to_pixel(&imprint.center_m);
     let a_px = imprint.semi_major_m / spec::M_PER_PX;
     let b_px = imprint.semi_minor_m / spec::M_PER_PX;
+    if a_px <= 0.0 || b_px <= 0.0 {
+        return;
+    }
     let (sin, cos) = imprint.angle_rad.sin_cos();
-    // Half extents of the ellipse's bounding box, plus the anti-aliased rim.
-    let half_w = ((a_px * cos).powi(2) + (b_px * sin).powi(2)).sqrt() + 2.0;
-    let half_h = ((a_px * sin).powi(2) + (b_px * cos).powi(2)).sqrt() + 2.0;
-    let col0 = (center_px.x - half_w).floor().max(0.0) as usize;
-    let col1 = ((center_px.x + half_w).ceil().max(0.0) as usize).min(WIDTH - 1);
+    // s^2(dx, dy) = A dx^2 + B dx dy + C dy^2 (normalised elliptic radius).
+    let qa = (cos / a_px).powi(2) + (sin / b_px).powi(2);
+    let qb = 2.0 * cos * sin * (1.0 / (a_px * a_px) - 1.0 / (b_px * b_px));
+    let qc = (sin / a_px).powi(2) + (cos / b_px).powi(2);
+    // Pixels within 2 px of the rim may be partly covered.
+    let reach = 1.0 + 2.0 / b_px;
+    let reach2 = reach * reach;
+    // Fully covered where the rim is at least half a pixel away.
+    let inner = (1.0 - 0.5 / b_px).max(0.0);
+    let inner2 = inner * inner;
+    let half_h = (reach2 * qa / (qa * qc - qb * qb / 4.0)).sqrt();
     let row0 = (center_px.y - half_h).floor().max(0.0) as usize;
-    let row1 = ((center_px.y + half_h).ceil().max(0.0) as usize).min(HEIGHT - 1);
-    if center_px.x + half_w < 0.0 || center_px.y + half_h < 0.0 {
+    let row1 = (center_px.y + half_h).ceil().min(HEIGHT as f64 - 1.0);
+    if row1 < 0.0 {
         return;
     }
     let lights = light_directions();
-    for row in row0..=row1 {
+    for row in row0..=row1 as usize {
         let dy = row as f64 - center_px.y;
-        for col in col0..=col1 {
+        // Solve qa dx^2 + qb dy dx + qc dy^2 = reach^2 for the row's span.
+        let disc = (qb * dy).powi(2) - 4.0 * qa * (qc * dy * dy - reach2);
+        if disc < 0.0 {
+            continue;
+        }
+        let root = disc.sqrt();
+        let dx0 = (-qb * dy - root) / (2.0 * qa);
+        let dx1 = (-qb * dy + root) / (2.0 * qa);
+        let col0 = (center_px.x + dx0).ceil().max(0.0) as usize;
+        let col1 = (center_px.x + dx1).floor().min(WIDTH as f64 - 1.0);
+        if col1 < 0.0 || col0 as f64 > col1 {
+            continue;
+        }
+        for col in col0..=col1 as usize {
             let dx = col as f64 - center_px.x;
             // Coordinates along the major and minor axes, normalised by them.
             let u = (dx * cos + dy * sin) / a_px;
             let v = (-dx * sin + dy * cos) / b_px;
             let s2 = u * u + v * v;
-            if s2 > 4.0 {
-                continue;
-            }
-            let s = s2.sqrt().max(1e-9);
-            // Distance to the rim in px, to first order: (1 - s) / |grad s|.
-            let grad_s = ((u / a_px).powi(2) + (v / b_px).powi(2)).sqrt() / s;
-            let coverage = (0.5 + (1.0 - s) / grad_s.max(1e-9)).clamp(0.0, 1.0);
+            let coverage = if s2 <= inner2 {
+                1.0
+            } else {
+                let s = s2.sqrt().max(1e-9);
+                // Distance to the rim in px, to first order: (1 - s) / |grad s|.
+                let grad_s = ((u / a_px).powi(2) + (v / b_px).powi(2)).sqrt() / s;
+                (0.5 + (1.0 - s) / grad_s.max(1e-9)).clamp(0.0, 1.0)
+            };
             if coverage <= 0.0 {
                 continue;
             }
@@ -542,8 +574,9 @@ fn shade_imprint(rgb: &mut [u8], imprint: &Imprint, model: &GelSightModel) {
             for (channel, light) in lights.iter().enumerate() {
                 let delta =
                     coverage * (model.imprint_tint + model.imprint_shading * light.dot(&slope));
-                let value = f64::from(rgb[base + channel]) + delta;
-                rgb[base + channel] = value.round().clamp(0.0, 255.0) as u8;
+                // Saturating cast; + 0.5 rounds.
+                let value = f64::from(rgb[base + channel]) + delta + 0.5;
+                rgb[base + channel] = value as u8;
             }
         }
     }
@@ -554,30 +587,74 @@ fn marker_radius_px() -> f64 {
     spec::MARKER_RADIUS_M / spec::M_PER_PX
 }
 
-/// Darkens an anti-aliased marker disc centred at pixel coordinates `center_px`.
-fn stamp_marker(rgb: &mut [u8], center_px: &Vector2<f64>, darkness: f64) {
-    let r = marker_radius_px() as f32;
-    let (cx, cy) = (center_px.x as f32, center_px.y as f32);
-    let col0 = (cx - r - 1.0).floor().max(0.0) as usize;
-    let row0 = (cy - r - 1.0).floor().max(0.0) as usize;
-    if cx + r + 1.0 < 0.0 || cy + r + 1.0 < 0.0 {
-        return;
+/// Sub-pixel phases of the precomputed marker stamps, per axis.
+const STAMP_PHASES: usize = 8;
+
+/// One marker's anti-aliased disc at one sub-pixel phase: pixel offsets from
+/// the centre's pixel and what fraction (of 256) of the gel's colour is left.
+#[derive(Debug, Clone, Default)]
+struct Stamp {
+    offsets: Vec<(i32, i32)>,
+    keep_q8: Vec<u16>,
+}
+
+/// Marker discs precomputed at 1/8-pixel phases, so a frame stamps markers with
+/// integer arithmetic only (the centre is quantised to 1/16 px at worst).
+#[derive(Debug, Clone)]
+struct MarkerStamps {
+    stamps: Vec<Stamp>,
+}
+
+impl MarkerStamps {
+    fn new(darkness: f64) -> MarkerStamps {
+        let r = marker_radius_px();
+        let reach = (r + 1.5).ceil() as i32;
+        let mut stamps = Vec::with_capacity(STAMP_PHASES * STAMP_PHASES);
+        for phase_y in 0..STAMP_PHASES {
+            for phase_x in 0..STAMP_PHASES {
+                let fx = phase_x as f64 / STAMP_PHASES as f64;
+                let fy = phase_y as f64 / STAMP_PHASES as f64;
+                let mut stamp = Stamp::default();
+                for dy in -reach..=reach {
+                    for dx in -reach..=reach {
+                        let d =
+                            ((f64::from(dx) - fx).powi(2) + (f64::from(dy) - fy).powi(2)).sqrt();
+                        let coverage = (r + 0.5 - d).clamp(0.0, 1.0);
+                        if coverage > 0.0 {
+                            let keep = 1.0 - (1.0 - darkness) * coverage;
+                            stamp.offsets.push((dx, dy));
+                            stamp.keep_q8.push((keep * 256.0 + 0.5) as u16);
+                        }
+                    }
+                }
+                stamps.push(stamp);
+            }
+        }
+        MarkerStamps { stamps }
     }
-    let col1 = ((cx + r + 1.0).ceil() as usize).min(WIDTH - 1);
-    let row1 = ((cy + r + 1.0).ceil() as usize).min(HEIGHT - 1);
-    let keep = 1.0 - darkness as f32;
-    for row in row0..=row1 {
-        let dy = row as f32 - cy;
-        for col in col0..=col1 {
-            let dx = col as f32 - cx;
-            let coverage = (r + 0.5 - (dx * dx + dy * dy).sqrt()).clamp(0.0, 1.0);
-            if coverage <= 0.0 {
+
+    /// Darkens the marker disc centred at pixel coordinates `center_px`.
+    fn stamp(&self, rgb: &mut [u8], center_px: &Vector2<f64>) {
+        let q = STAMP_PHASES as f64;
+        let (qx, qy) = ((center_px.x * q).round(), (center_px.y * q).round());
+        if !(qx.is_finite() && qy.is_finite()) {
+            return;
+        }
+        let (ix, iy) = ((qx / q).floor(), (qy / q).floor());
+        let phase_x = (qx - ix * q) as usize;
+        let phase_y = (qy - iy * q) as usize;
+        let Some(stamp) = self.stamps.get(phase_y * STAMP_PHASES + phase_x) else {
+            return;
+        };
+        let (ix, iy) = (ix as i64, iy as i64);
+        for (&(dx, dy), &keep) in stamp.offsets.iter().zip(&stamp.keep_q8) {
+            let (col, row) = (ix + i64::from(dx), iy + i64::from(dy));
+            if col < 0 || row < 0 || col >= WIDTH as i64 || row >= HEIGHT as i64 {
                 continue;
             }
-            let scale = 1.0 - keep * coverage;
-            let base = (row * WIDTH + col) * 3;
+            let base = (row as usize * WIDTH + col as usize) * 3;
             for value in &mut rgb[base..base + 3] {
-                *value = (f32::from(*value) * scale).round() as u8;
+                *value = ((u16::from(*value) * keep + 128) >> 8) as u8;
             }
         }
     }

@@ -17,12 +17,12 @@ use cablebt_hw::{HwError, TactileFrame, TactileSensor};
 use cablebt_sim::gelsight::{GelSight, GelSightStream};
 use cablebt_sim::{PadContact, PadContactPoint};
 
+use crate::TactileError;
 use crate::calibration::{
-    calibrate, Calibration, CalibrationSample, KnownLoad, NORMAL_FORCE_FULL_SCALE_N,
-    SHEAR_FULL_SCALE_N, TORQUE_FULL_SCALE_NM,
+    Calibration, CalibrationSample, KnownLoad, NORMAL_FORCE_FULL_SCALE_N, SHEAR_FULL_SCALE_N,
+    TORQUE_FULL_SCALE_NM, calibrate,
 };
 use crate::image::RgbImage;
-use crate::TactileError;
 
 /// A cable-shaped load on the pad: a straight piece of cable of `length_m`
 /// through `center_m` along `angle_rad`, pressed with `normal_force_n`,
@@ -93,10 +93,14 @@ impl CableLoad {
         let normal = rng.random_range(min_normal_n..NORMAL_FORCE_FULL_SCALE_N);
         let shear_max = SHEAR_FULL_SCALE_N.min(0.8 * normal);
         let shear_dir: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-        let shear = Vector2::new(shear_dir.cos(), shear_dir.sin()) * rng.random_range(0.0..shear_max);
+        let shear =
+            Vector2::new(shear_dir.cos(), shear_dir.sin()) * rng.random_range(0.0..shear_max);
         let torque_max = TORQUE_FULL_SCALE_NM.min(0.0015 * normal);
         CableLoad {
-            center_m: Vector2::new(rng.random_range(-0.003..0.003), rng.random_range(-0.002..0.002)),
+            center_m: Vector2::new(
+                rng.random_range(-0.003..0.003),
+                rng.random_range(-0.002..0.002),
+            ),
             angle_rad: rng.random_range(-std::f64::consts::FRAC_PI_2..std::f64::consts::FRAC_PI_2),
             length_m,
             normal_force_n: normal,
@@ -164,7 +168,11 @@ pub fn calibrate_simulated(seed: u64) -> Result<Calibration, TactileError> {
             load: None,
         });
     }
-    calibrate(reference, &samples, &format!("simulated GelSight, seed {seed}"))
+    calibrate(
+        reference,
+        &samples,
+        &format!("simulated GelSight, seed {seed}"),
+    )
 }
 
 /// A simulated GelSight on the bench: the bench moves time on and sets the
@@ -176,6 +184,7 @@ pub struct BenchSensor {
 struct BenchState {
     stream: GelSightStream,
     now_s: f64,
+    capturing: bool,
 }
 
 impl BenchSensor {
@@ -185,6 +194,7 @@ impl BenchSensor {
             inner: Mutex::new(BenchState {
                 stream: GelSightStream::new(seed, start_s),
                 now_s: start_s,
+                capturing: true,
             }),
         })
     }
@@ -195,9 +205,19 @@ impl BenchSensor {
         let mut state = self.inner.lock();
         while state.stream.next_capture_s() <= now_s {
             let t = state.stream.next_capture_s();
-            state.stream.capture_if_due(t, contact);
+            if state.capturing {
+                state.stream.capture_if_due(t, contact);
+            } else {
+                // Skip the tick: the camera is not imaging.
+                state.stream.skip_capture();
+            }
         }
         state.now_s = now_s;
+    }
+
+    /// Stops or restarts imaging (a sensor whose frames stop coming).
+    pub fn set_capturing(&self, capturing: bool) {
+        self.inner.lock().capturing = capturing;
     }
 }
 

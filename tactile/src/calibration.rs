@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::TactileError;
 use crate::contact::{ContactEllipse, SegmentationParams};
-use crate::field::{fit_field, FieldFit, FieldParams};
-use crate::image::{RgbImage, HEIGHT, WIDTH};
+use crate::field::{FieldFit, FieldParams, fit_field};
+use crate::image::{HEIGHT, RgbImage, WIDTH};
 use crate::markers::MarkerParams;
 use crate::pipeline::TactilePipeline;
-use crate::TactileError;
 
 /// Full scale of the normal force the sensor is calibrated over, N (the
 /// gripper's largest grip force).
@@ -200,7 +200,7 @@ struct Observation {
 }
 
 /// Candidate kernel lengths the fit chooses from, m.
-const KERNEL_LENGTHS_M: [f64; 6] = [0.0015, 0.002, 0.003, 0.004, 0.005, 0.007];
+const KERNEL_LENGTHS_M: [f64; 7] = [0.001, 0.0015, 0.002, 0.003, 0.004, 0.005, 0.007];
 
 /// Fits a calibration from frames of known loads: runs the pipeline over the
 /// samples in order, then, for each candidate pair of kernel lengths, fits the
@@ -265,7 +265,10 @@ pub fn calibrate(
 }
 
 /// Least-squares scales for one choice of kernel lengths, and their errors.
-fn fit_scales(observations: &[Observation], field: &FieldParams) -> Option<(ForceScales, FitReport)> {
+fn fit_scales(
+    observations: &[Observation],
+    field: &FieldParams,
+) -> Option<(ForceScales, FitReport)> {
     let fits: Vec<FieldFit> = observations
         .iter()
         .map(|o| fit_field(&o.rest_m, &o.displacement_m, &o.contact, field))

@@ -2,25 +2,26 @@
 //! threshold, the largest contact region, an ellipse fit.
 
 use nalgebra::Vector2;
-use opencv::core::{Mat, Point, Point2f, Size, Vector, BORDER_CONSTANT, CV_32S};
+use opencv::core::{BORDER_CONSTANT, CMP_LT, CV_8U, Mat, Point, Point2f, Scalar, Size, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::image::{normalize_axis_angle, pixel_to_pad_m, HEIGHT, PIXELS, WIDTH};
 use crate::TactileError;
+use crate::image::{HEIGHT, WIDTH, normalize_axis_angle, pixel_to_pad_m};
+use crate::regions::Regions;
 use cablebt_core::spec::tactile as spec;
 
 /// Thresholds of the contact and marker segmentation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentationParams {
-    /// A pixel is in contact when its colour differs from the gel's by more than
-    /// this, summed over the three channels, grey levels (40: about 10 sigma of
-    /// the spec's pixel noise summed over three channels).
+    /// A pixel is in contact when the grey level (OpenCV's RGB to grey weights)
+    /// of its per-channel difference from the gel exceeds this, grey levels
+    /// (13: about 5 sigma of that difference under the spec's pixel noise).
     pub contact_threshold: u16,
-    /// A pixel belongs to a marker when its summed brightness is below this
-    /// fraction of the gel's.
+    /// A pixel belongs to a marker when its grey level is below this fraction
+    /// of the gel's.
     pub marker_dark_ratio: f64,
     /// Pixels within this many of a marker pixel are left out of the contact
     /// (the markers' soft rims), px.
@@ -32,7 +33,7 @@ pub struct SegmentationParams {
 impl Default for SegmentationParams {
     fn default() -> Self {
         Self {
-            contact_threshold: 40,
+            contact_threshold: 13,
             marker_dark_ratio: 0.6,
             marker_guard_px: 2,
             min_contact_px: 40,
@@ -63,22 +64,30 @@ impl ContactEllipse {
 }
 
 /// The gel without markers, derived from a reference frame, and the buffers of
-/// the per-frame segmentation.
+/// the per-frame segmentation (OpenCV's vectorised kernels for the per-pixel
+/// work, runs of the sparse masks for the regions).
 pub(crate) struct Segmenter {
     params: SegmentationParams,
     /// The gel's colour with the markers closed over, RGB8.
-    gel_rgb: Vec<u8>,
-    /// Its summed brightness, per pixel.
-    gel_sum: Vec<u16>,
+    gel_rgb: Mat,
+    /// Its grey level (OpenCV's RGB to grey weights), per pixel.
+    gel_grey: Mat,
+    /// Grey level below which a pixel is a marker's, per pixel.
+    dark_below: Mat,
+    /// The frame's grey level.
+    grey: Mat,
+    /// |frame - gel| per channel, then its grey level.
+    diff_rgb: Mat,
+    diff_grey: Mat,
     /// 255 where a marker darkens the gel.
-    pub(crate) marker_mask: Vec<u8>,
+    marker_mask: Mat,
     /// 255 where the colour differs from the gel (and is not a marker).
-    contact_raw: Vec<u8>,
+    contact_raw: Mat,
+    changed: Mat,
     guard: Mat,
-    union: Vec<u8>,
-    labels: Mat,
-    stats: Mat,
-    centroids: Mat,
+    union: Mat,
+    regions: Regions,
+    member: Vec<u8>,
     guard_kernel: Mat,
     boundary: Vector<Point2f>,
 }
@@ -91,22 +100,26 @@ impl Segmenter {
         params: SegmentationParams,
     ) -> Result<Segmenter, TactileError> {
         let gel_rgb = close_markers(reference_rgb)?;
-        let gel_sum = gel_rgb
-            .chunks_exact(3)
-            .map(|p| u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]))
-            .collect();
+        let mut gel_grey = Mat::default();
+        imgproc::cvt_color_def(&gel_rgb, &mut gel_grey, imgproc::COLOR_RGB2GRAY)?;
+        let mut dark_below = Mat::default();
+        gel_grey.convert_to(&mut dark_below, CV_8U, params.marker_dark_ratio, 0.0)?;
         let side = 2 * params.marker_guard_px.max(0) + 1;
         Ok(Segmenter {
             params,
             gel_rgb,
-            gel_sum,
-            marker_mask: vec![0; PIXELS],
-            contact_raw: vec![0; PIXELS],
+            gel_grey,
+            dark_below,
+            grey: Mat::default(),
+            diff_rgb: Mat::default(),
+            diff_grey: Mat::default(),
+            marker_mask: Mat::default(),
+            contact_raw: Mat::default(),
+            changed: Mat::default(),
             guard: Mat::default(),
-            union: vec![0; PIXELS],
-            labels: Mat::default(),
-            stats: Mat::default(),
-            centroids: Mat::default(),
+            union: Mat::default(),
+            regions: Regions::default(),
+            member: Vec::new(),
             guard_kernel: imgproc::get_structuring_element(
                 imgproc::MORPH_RECT,
                 Size::new(side, side),
@@ -116,37 +129,50 @@ impl Segmenter {
         })
     }
 
-    /// The gel's summed brightness at each pixel (markers closed over).
-    pub(crate) fn gel_sum(&self) -> &[u16] {
-        &self.gel_sum
+    /// The gel's grey level at each pixel (markers closed over).
+    pub(crate) fn gel_grey(&self) -> Result<&[u8], TactileError> {
+        Ok(self.gel_grey.data_bytes()?)
     }
 
-    /// Classifies each pixel of `rgb` as marker, contact or gel.
-    pub(crate) fn classify(&mut self, rgb: &[u8]) {
-        let threshold = self.params.contact_threshold;
-        // ratio in 1/1024 to stay in integers.
-        let dark_ratio = (self.params.marker_dark_ratio * 1024.0).round() as u32;
-        for (i, (now, gel)) in rgb
-            .chunks_exact(3)
-            .zip(self.gel_rgb.chunks_exact(3))
-            .enumerate()
-        {
-            let sum = u32::from(now[0]) + u32::from(now[1]) + u32::from(now[2]);
-            let dark = sum * 1024 < dark_ratio * u32::from(self.gel_sum[i]);
-            let diff = u16::from(now[0].abs_diff(gel[0]))
-                + u16::from(now[1].abs_diff(gel[1]))
-                + u16::from(now[2].abs_diff(gel[2]));
-            self.marker_mask[i] = if dark { 255 } else { 0 };
-            self.contact_raw[i] = if !dark && diff > threshold { 255 } else { 0 };
-        }
+    /// The last classified frame's grey level at each pixel.
+    pub(crate) fn grey(&self) -> Result<&[u8], TactileError> {
+        Ok(self.grey.data_bytes()?)
+    }
+
+    /// 255 on the last classified frame's marker pixels.
+    pub(crate) fn marker_mask(&self) -> Result<&[u8], TactileError> {
+        Ok(self.marker_mask.data_bytes()?)
+    }
+
+    /// Classifies each pixel of `rgb` (320 x 240 RGB8) as marker, contact or gel:
+    /// a marker where its grey level is below `marker_dark_ratio` of the gel's,
+    /// contact where the grey level of its per-channel difference from the gel
+    /// exceeds `contact_threshold` (and it is no marker).
+    pub(crate) fn classify(&mut self, rgb: &[u8]) -> Result<(), TactileError> {
+        // The bytes as a 240 x 960 single-channel image, viewed as 240 x 320 RGB.
+        let flat = Mat::new_rows_cols_with_data(HEIGHT as i32, 3 * WIDTH as i32, rgb)?;
+        let frame = flat.reshape(3, HEIGHT as i32)?;
+        imgproc::cvt_color_def(&frame, &mut self.grey, imgproc::COLOR_RGB2GRAY)?;
+        opencv::core::compare(&self.grey, &self.dark_below, &mut self.marker_mask, CMP_LT)?;
+        opencv::core::absdiff(&frame, &self.gel_rgb, &mut self.diff_rgb)?;
+        imgproc::cvt_color_def(&self.diff_rgb, &mut self.diff_grey, imgproc::COLOR_RGB2GRAY)?;
+        imgproc::threshold(
+            &self.diff_grey,
+            &mut self.changed,
+            f64::from(self.params.contact_threshold),
+            255.0,
+            imgproc::THRESH_BINARY,
+        )?;
+        // Saturating: 255 - 255 = 0 on markers.
+        opencv::core::subtract_def(&self.changed, &self.marker_mask, &mut self.contact_raw)?;
+        Ok(())
     }
 
     /// Finds the largest contact region in the last classified frame and fits
     /// its ellipse; `None` when no region is large enough.
     pub(crate) fn contact(&mut self) -> Result<Option<ContactEllipse>, TactileError> {
-        let markers = Mat::new_rows_cols_with_data(HEIGHT as i32, WIDTH as i32, &self.marker_mask)?;
         imgproc::dilate(
-            &markers,
+            &self.marker_mask,
             &mut self.guard,
             &self.guard_kernel,
             Point::new(-1, -1),
@@ -154,61 +180,56 @@ impl Segmenter {
             BORDER_CONSTANT,
             Scalar::all(0.0),
         )?;
-        let guard = self.guard.data_typed::<u8>()?;
-        for ((u, &c), &g) in self.union.iter_mut().zip(&self.contact_raw).zip(guard) {
-            *u = c | g;
-        }
-        let union = Mat::new_rows_cols_with_data(HEIGHT as i32, WIDTH as i32, &self.union)?;
-        let count = imgproc::connected_components_with_stats(
-            &union,
-            &mut self.labels,
-            &mut self.stats,
-            &mut self.centroids,
-            8,
-            CV_32S,
-        )?;
-        let labels = self.labels.data_typed::<i32>()?;
+        opencv::core::bitwise_or_def(&self.contact_raw, &self.guard, &mut self.union)?;
+        let guard = self.guard.data_bytes()?;
+        let union = self.union.data_bytes()?;
+        let contact_raw = self.contact_raw.data_bytes()?;
+        self.regions.label(union, WIDTH);
         // Contact pixels (off the markers' guard) per region.
-        let mut contact_px = vec![0usize; count.max(1) as usize];
-        for ((&label, &c), &g) in labels.iter().zip(&self.contact_raw).zip(guard) {
-            if c != 0 && g == 0 {
-                contact_px[label as usize] += 1;
-            }
+        let mut contact_px = vec![0usize; self.regions.regions.len()];
+        for (run, &region) in self.regions.runs.iter().zip(&self.regions.run_region) {
+            let row = run.row as usize * WIDTH;
+            let span = row + run.start as usize..row + run.end as usize;
+            contact_px[region as usize] += contact_raw[span.clone()]
+                .iter()
+                .zip(&guard[span])
+                .filter(|(c, g)| **c != 0 && **g == 0)
+                .count();
         }
-        let Some((best, &pixels)) = contact_px
-            .iter()
-            .enumerate()
-            .skip(1)
-            .max_by_key(|(_, n)| **n)
-        else {
+        let Some((best, &pixels)) = contact_px.iter().enumerate().max_by_key(|(_, n)| **n) else {
             return Ok(None);
         };
         if pixels < self.params.min_contact_px {
             return Ok(None);
         }
-        let best = best as i32;
-        let left = *self.stats.at_2d::<i32>(best, imgproc::CC_STAT_LEFT)? as usize;
-        let top = *self.stats.at_2d::<i32>(best, imgproc::CC_STAT_TOP)? as usize;
-        let width = *self.stats.at_2d::<i32>(best, imgproc::CC_STAT_WIDTH)? as usize;
-        let height = *self.stats.at_2d::<i32>(best, imgproc::CC_STAT_HEIGHT)? as usize;
+        let region = self.regions.regions[best];
+        let (left, top) = (region.left as usize, region.top as usize);
+        let width = (region.right - region.left + 1) as usize;
+        let height = (region.bottom - region.top + 1) as usize;
+        // The region's own pixels, in its bounding box.
+        self.member.clear();
+        self.member.resize(width * height, 0);
+        for (run, &r) in self.regions.runs.iter().zip(&self.regions.run_region) {
+            if r as usize == best {
+                let row = (run.row as usize - top) * width;
+                self.member[row + run.start as usize - left..row + run.end as usize - left].fill(1);
+            }
+        }
         // Boundary: contact pixels of the region next to plain gel (not next to
         // a marker's guard, not at the image's edge).
         self.boundary.clear();
-        let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut moments = Moments::default();
         for row in top..top + height {
             for col in left..left + width {
                 let i = row * WIDTH + col;
-                if labels[i] != best || self.contact_raw[i] == 0 || guard[i] != 0 {
+                if self.member[(row - top) * width + col - left] == 0
+                    || contact_raw[i] == 0
+                    || guard[i] != 0
+                {
                     continue;
                 }
-                let (x, y) = (col as f64, row as f64);
-                n += 1.0;
-                sx += x;
-                sy += y;
-                sxx += x * x;
-                sxy += x * y;
-                syy += y * y;
-                let outside = |j: usize| self.union[j] == 0;
+                moments.add(col as f64, row as f64);
+                let outside = |j: usize| union[j] == 0;
                 let on_edge = (col > 0 && outside(i - 1))
                     || (col + 1 < WIDTH && outside(i + 1))
                     || (row > 0 && outside(i - WIDTH))
@@ -218,13 +239,6 @@ impl Segmenter {
                 }
             }
         }
-        let moments = Moments {
-            n,
-            mean: Vector2::new(sx / n, sy / n),
-            xx: sxx / n - (sx / n).powi(2),
-            xy: sxy / n - (sx / n) * (sy / n),
-            yy: syy / n - (sy / n).powi(2),
-        };
         let fitted = if self.boundary.len() >= 6 {
             let rect = imgproc::fit_ellipse(&self.boundary)?;
             ellipse_from_rect(&rect, pixels)
@@ -235,29 +249,42 @@ impl Segmenter {
     }
 }
 
-use opencv::core::Scalar;
-
-/// Second moments of a region's pixels, px.
+/// Sums of a region's pixel coordinates and their products, px.
+#[derive(Debug, Default)]
 struct Moments {
     n: f64,
-    mean: Vector2<f64>,
-    xx: f64,
-    xy: f64,
-    yy: f64,
+    sx: f64,
+    sy: f64,
+    sxx: f64,
+    sxy: f64,
+    syy: f64,
 }
 
 impl Moments {
+    fn add(&mut self, x: f64, y: f64) {
+        self.n += 1.0;
+        self.sx += x;
+        self.sy += y;
+        self.sxx += x * x;
+        self.sxy += x * y;
+        self.syy += y * y;
+    }
+
     /// The ellipse of equal second moments (the fallback when too little of the
     /// boundary is visible to fit).
     fn ellipse(&self, pixels: usize) -> ContactEllipse {
-        let half = (self.xx - self.yy) / 2.0;
-        let root = (half * half + self.xy * self.xy).sqrt();
-        let major_var = ((self.xx + self.yy) / 2.0 + root).max(0.0);
-        let minor_var = ((self.xx + self.yy) / 2.0 - root).max(0.0);
-        let _ = self.n;
+        let n = self.n.max(1.0);
+        let mean = Vector2::new(self.sx / n, self.sy / n);
+        let xx = self.sxx / n - mean.x * mean.x;
+        let xy = self.sxy / n - mean.x * mean.y;
+        let yy = self.syy / n - mean.y * mean.y;
+        let half = (xx - yy) / 2.0;
+        let root = (half * half + xy * xy).sqrt();
+        let major_var = ((xx + yy) / 2.0 + root).max(0.0);
+        let minor_var = ((xx + yy) / 2.0 - root).max(0.0);
         ContactEllipse {
-            center_m: pixel_to_pad_m(&self.mean),
-            angle_rad: normalize_axis_angle(0.5 * (2.0 * self.xy).atan2(self.xx - self.yy)),
+            center_m: pixel_to_pad_m(&mean),
+            angle_rad: normalize_axis_angle(0.5 * (2.0 * xy).atan2(xx - yy)),
             // A uniform ellipse of semi-axis a has variance a^2 / 4 along it.
             semi_major_m: 2.0 * major_var.sqrt() * spec::M_PER_PX,
             semi_minor_m: 2.0 * minor_var.sqrt() * spec::M_PER_PX,
@@ -295,18 +322,15 @@ fn ellipse_from_rect(rect: &opencv::core::RotatedRect, pixels: usize) -> Option<
 
 /// The gel's colour without the markers: a morphological closing of each
 /// channel with a square a little wider than a marker.
-fn close_markers(reference_rgb: &[u8]) -> Result<Vec<u8>, TactileError> {
+fn close_markers(reference_rgb: &[u8]) -> Result<Mat, TactileError> {
     let side = (2.0 * spec::MARKER_RADIUS_M / spec::M_PER_PX).ceil() as i32 + 5;
     let kernel = imgproc::get_structuring_element(
         imgproc::MORPH_RECT,
         Size::new(side, side),
         Point::new(-1, -1),
     )?;
-    let pixels: Vec<opencv::core::Vec3b> = reference_rgb
-        .chunks_exact(3)
-        .map(|p| opencv::core::Vec3b::from([p[0], p[1], p[2]]))
-        .collect();
-    let src = Mat::new_rows_cols_with_data(HEIGHT as i32, WIDTH as i32, &pixels)?;
+    let flat = Mat::new_rows_cols_with_data(HEIGHT as i32, 3 * WIDTH as i32, reference_rgb)?;
+    let src = flat.reshape(3, HEIGHT as i32)?;
     let mut closed = Mat::default();
     imgproc::morphology_ex(
         &src,
@@ -318,5 +342,5 @@ fn close_markers(reference_rgb: &[u8]) -> Result<Vec<u8>, TactileError> {
         opencv::core::BORDER_REPLICATE,
         Scalar::all(0.0),
     )?;
-    Ok(closed.data_bytes()?.to_vec())
+    Ok(closed)
 }

@@ -7,7 +7,9 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum TactileError {
     /// A frame or reference has the wrong size.
-    #[error("image is {width} x {height} with {bytes} bytes; expected {expected_width} x {expected_height} RGB8")]
+    #[error(
+        "image is {width} x {height} with {bytes} bytes; expected {expected_width} x {expected_height} RGB8"
+    )]
     ImageSize {
         /// Width given, px.
         width: u32,

@@ -9,15 +9,19 @@ use parking_lot::Mutex;
 use cablebt_core::spec::tactile as spec;
 use cablebt_hw::{Device, HwError, TactileSensor, TactileState, TactileStateSource};
 
+use crate::TactileError;
 use crate::calibration::Calibration;
 use crate::image::normalize_axis_angle;
 use crate::pipeline::{TactileMeasurement, TactilePipeline};
-use crate::TactileError;
 
 /// Measurements kept for interpolation and rates.
-const HISTORY: usize = 8;
-/// Window of the least-squares rates, s (three frame periods).
+const HISTORY: usize = 10;
+/// Window of the least-squares rates of normal force and torque, s (three frame
+/// periods: four frames, short for collisions).
 const RATE_WINDOW_S: f64 = 3.0 / spec::FRAME_RATE_HZ;
+/// Window of the shear rate, s (six frame periods: tension rises slowly, and a
+/// longer window averages the shear's frame-to-frame noise).
+const SHEAR_RATE_WINDOW_S: f64 = 6.0 / spec::FRAME_RATE_HZ;
 
 /// How the estimator turns frames into a state at a given time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,8 +54,8 @@ impl Default for EstimatorConfig {
 /// - When the newest frame was captured more than `stale_after_s` (the spec's
 ///   100 ms) before `now_s`, or no frame has come yet, the call fails with
 ///   [`HwError::StaleData`] (`age_s` infinite before the first frame).
-/// - Rates are least-squares slopes over the frames of the last 50 ms up to the
-///   stamp; `contact` and `markers_tracked` come from the frame nearest the
+/// - Rates are least-squares slopes over the frames up to the one after the
+///   stamp: the last 50 ms for normal force and torque, 100 ms for the shear; `contact` and `markers_tracked` come from the frame nearest the
 ///   stamp, and contact geometry is interpolated only between frames that both
 ///   show contact.
 pub struct TactileEstimator<S: TactileSensor + ?Sized> {
@@ -135,13 +139,18 @@ impl<S: TactileSensor + ?Sized> TactileStateSource for TactileEstimator<S> {
                 limit_s: self.config.stale_after_s,
             });
         }
-        let stamp_s = (now_s - self.config.delay_s).clamp(oldest.captured_at_s, newest.captured_at_s);
+        let stamp_s =
+            (now_s - self.config.delay_s).clamp(oldest.captured_at_s, newest.captured_at_s);
         Ok(state_at(history, stamp_s, now_s))
     }
 }
 
 /// The state at `stamp_s` from measurements in time order spanning it.
-pub(crate) fn state_at(history: &VecDeque<TactileMeasurement>, stamp_s: f64, now_s: f64) -> TactileState {
+pub(crate) fn state_at(
+    history: &VecDeque<TactileMeasurement>,
+    stamp_s: f64,
+    now_s: f64,
+) -> TactileState {
     // The pair (a, b) with a.captured <= stamp <= b.captured.
     let upper = history
         .iter()
@@ -181,15 +190,18 @@ pub(crate) fn state_at(history: &VecDeque<TactileMeasurement>, stamp_s: f64, now
         }
         (None, None) => {}
     }
-    // Least-squares slopes over the window ending at the upper frame.
-    let window: Vec<&TactileMeasurement> = history
-        .iter()
-        .take(upper + 1)
-        .filter(|m| m.captured_at_s >= b.captured_at_s - RATE_WINDOW_S - 1e-9)
-        .collect();
-    state.normal_force_rate_n_per_s = slope(&window, |m| m.normal_force_n);
-    state.shear_rate_n_per_s = slope(&window, |m| m.shear_n.norm());
-    state.torque_rate_nm_per_s = slope(&window, |m| m.torque_nm);
+    // Least-squares slopes over windows ending at the upper frame.
+    let window = |length_s: f64| -> Vec<&TactileMeasurement> {
+        history
+            .iter()
+            .take(upper + 1)
+            .filter(|m| m.captured_at_s >= b.captured_at_s - length_s - 1e-9)
+            .collect()
+    };
+    let short = window(RATE_WINDOW_S);
+    state.normal_force_rate_n_per_s = slope(&short, |m| m.normal_force_n);
+    state.torque_rate_nm_per_s = slope(&short, |m| m.torque_nm);
+    state.shear_rate_n_per_s = slope(&window(SHEAR_RATE_WINDOW_S), |m| m.shear_n.norm());
     state
 }
 

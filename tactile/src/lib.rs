@@ -10,10 +10,13 @@ pub mod field;
 pub mod image;
 pub mod markers;
 pub mod pipeline;
+mod regions;
 pub mod view;
 
-pub use bench::{calibrate_simulated, BenchSensor, CableLoad};
-pub use calibration::{calibrate, Calibration, CalibrationParams, CalibrationSample, ForceScales, KnownLoad};
+pub use bench::{BenchSensor, CableLoad, calibrate_simulated};
+pub use calibration::{
+    Calibration, CalibrationParams, CalibrationSample, ForceScales, KnownLoad, calibrate,
+};
 pub use contact::{ContactEllipse, SegmentationParams};
 pub use error::{TactileError, TactileErrorKind};
 pub use estimator::{EstimatorConfig, TactileEstimator};
@@ -22,4 +25,4 @@ pub use field::{FieldFit, FieldParams};
 pub use image::RgbImage;
 pub use markers::{MarkerParams, MarkerTracker};
 pub use pipeline::{TactileMeasurement, TactilePipeline};
-pub use view::{draw_view, frame_paths, view_frames, StateJson};
+pub use view::{StateJson, draw_view, frame_paths, view_frames};

@@ -2,13 +2,10 @@
 //! frame to frame.
 
 use nalgebra::Vector2;
-use opencv::core::{Mat, CV_32S};
-use opencv::imgproc;
-use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::image::{pad_m_to_pixel, HEIGHT, WIDTH};
-use crate::TactileError;
+use crate::image::{HEIGHT, WIDTH, pad_m_to_pixel};
+use crate::regions::Regions;
 use cablebt_core::spec::tactile as spec;
 
 /// How markers are detected and matched.
@@ -62,75 +59,65 @@ pub(crate) fn nominal_grid_px() -> Vec<Vector2<f64>> {
 /// weighted, sub-pixel), pixel coordinates.
 pub(crate) struct MarkerDetector {
     params: MarkerParams,
-    labels: Mat,
-    stats: Mat,
-    centroids: Mat,
+    regions: Regions,
 }
 
 impl MarkerDetector {
     pub(crate) fn new(params: MarkerParams) -> MarkerDetector {
         MarkerDetector {
             params,
-            labels: Mat::default(),
-            stats: Mat::default(),
-            centroids: Mat::default(),
+            regions: Regions::default(),
         }
     }
 
-    /// Dots in `marker_mask` (255 on marker pixels); centres weighted by how
-    /// much darker than the gel (`gel_sum`) each pixel of `rgb` is.
+    /// Dots in `marker_mask` (non-zero on marker pixels); centres weighted by
+    /// how much darker than the gel (`gel_grey`) each pixel of `grey` is.
     pub(crate) fn detect(
         &mut self,
         marker_mask: &[u8],
-        rgb: &[u8],
-        gel_sum: &[u16],
+        grey: &[u8],
+        gel_grey: &[u8],
         out: &mut Vec<Vector2<f64>>,
-    ) -> Result<(), TactileError> {
+    ) {
         out.clear();
-        let mask = Mat::new_rows_cols_with_data(HEIGHT as i32, WIDTH as i32, marker_mask)?;
-        let count = imgproc::connected_components_with_stats(
-            &mask,
-            &mut self.labels,
-            &mut self.stats,
-            &mut self.centroids,
-            8,
-            CV_32S,
-        )?;
+        self.regions.label(marker_mask, WIDTH);
         let r = spec::MARKER_RADIUS_M / spec::M_PER_PX;
         let full = std::f64::consts::PI * r * r;
-        let min_area = (self.params.min_area_fraction * full) as i32;
-        let max_area = (self.params.max_area_fraction * full) as i32;
-        for label in 1..count {
-            let area = *self.stats.at_2d::<i32>(label, imgproc::CC_STAT_AREA)?;
-            if area < min_area || area > max_area {
+        let min_area = (self.params.min_area_fraction * full) as usize;
+        let max_area = (self.params.max_area_fraction * full) as usize;
+        for region in &self.regions.regions {
+            if region.area < min_area || region.area > max_area {
                 continue;
             }
-            let left = *self.stats.at_2d::<i32>(label, imgproc::CC_STAT_LEFT)?;
-            let top = *self.stats.at_2d::<i32>(label, imgproc::CC_STAT_TOP)?;
-            let width = *self.stats.at_2d::<i32>(label, imgproc::CC_STAT_WIDTH)?;
-            let height = *self.stats.at_2d::<i32>(label, imgproc::CC_STAT_HEIGHT)?;
             // A dot cut by the image's edge has a biased centre.
-            if left <= 0 || top <= 0 || left + width >= WIDTH as i32 || top + height >= HEIGHT as i32
+            if region.left == 0
+                || region.top == 0
+                || region.right as usize + 1 >= WIDTH
+                || region.bottom as usize + 1 >= HEIGHT
             {
                 continue;
             }
             // Darkness-weighted centre over the box grown by a pixel (the rim).
-            let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
-            for row in (top - 1) as usize..=(top + height) as usize {
-                for col in (left - 1) as usize..=(left + width) as usize {
-                    let i = row * WIDTH + col;
-                    let sum = i32::from(rgb[3 * i]) + i32::from(rgb[3 * i + 1]) + i32::from(rgb[3 * i + 2]);
-                    let w = f64::from((i32::from(gel_sum[i]) - sum).max(0));
-                    sw += w;
-                    sx += w * col as f64;
-                    sy += w * row as f64;
+            let (mut sw, mut sx, mut sy) = (0i64, 0i64, 0i64);
+            let (left, right) = (region.left as usize - 1, region.right as usize + 1);
+            for row in region.top as usize - 1..=region.bottom as usize + 1 {
+                let span = row * WIDTH + left..=row * WIDTH + right;
+                let (mut w_row, mut wx_row) = (0i64, 0i64);
+                for (k, (&now, &gel)) in grey[span.clone()].iter().zip(&gel_grey[span]).enumerate()
+                {
+                    let w = i64::from(gel.saturating_sub(now));
+                    w_row += w;
+                    wx_row += w * k as i64;
                 }
+                sw += w_row;
+                sx += wx_row + w_row * left as i64;
+                sy += w_row * row as i64;
             }
-            if sw > 0.0 {
-                out.push(Vector2::new(sx / sw, sy / sw));
+            if sw > 0 {
+                let sw = sw as f64;
+                out.push(Vector2::new(sx as f64 / sw, sy as f64 / sw));
             }
         }
-        Ok(())
     }
 }
 

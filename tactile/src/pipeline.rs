@@ -6,12 +6,12 @@ use serde::{Deserialize, Serialize};
 use cablebt_core::spec::tactile as spec;
 use cablebt_hw::TactileFrame;
 
+use crate::TactileError;
 use crate::calibration::{Calibration, ForceScales};
 use crate::contact::{ContactEllipse, Segmenter};
-use crate::field::{fit_field, FieldFit, FieldParams};
+use crate::field::{FieldFit, FieldParams, fit_field};
 use crate::image::{check_size, pixel_to_pad_m};
 use crate::markers::{MarkerDetector, MarkerTracker};
-use crate::TactileError;
 
 /// What one frame shows, in the pad frame P.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -58,9 +58,14 @@ impl TactilePipeline {
         let reference = calibration.reference.data();
         let mut segmenter = Segmenter::new(reference, params.segmentation)?;
         let mut detector = MarkerDetector::new(params.markers);
-        segmenter.classify(reference);
+        segmenter.classify(reference)?;
         let mut detections = Vec::new();
-        detector.detect(&segmenter.marker_mask, reference, segmenter.gel_sum(), &mut detections)?;
+        detector.detect(
+            segmenter.marker_mask()?,
+            segmenter.grey()?,
+            segmenter.gel_grey()?,
+            &mut detections,
+        );
         let tracker = MarkerTracker::from_reference(&detections, params.markers);
         let found = tracker.rest_px().iter().filter(|p| p.is_some()).count();
         if found < tracker.rest_px().len() {
@@ -89,7 +94,10 @@ impl TactilePipeline {
     }
 
     /// Processes a frame from the sensor, stamped with its capture time.
-    pub fn process_frame(&mut self, frame: &TactileFrame) -> Result<TactileMeasurement, TactileError> {
+    pub fn process_frame(
+        &mut self,
+        frame: &TactileFrame,
+    ) -> Result<TactileMeasurement, TactileError> {
         let mut measurement = self.process(frame.width, frame.height, &frame.rgb)?;
         measurement.captured_at_s = frame.captured_at_s;
         Ok(measurement)
@@ -103,14 +111,14 @@ impl TactilePipeline {
         rgb: &[u8],
     ) -> Result<TactileMeasurement, TactileError> {
         check_size(width, height, rgb.len())?;
-        self.segmenter.classify(rgb);
+        self.segmenter.classify(rgb)?;
         let contact = self.segmenter.contact()?;
         self.detector.detect(
-            &self.segmenter.marker_mask,
-            rgb,
-            self.segmenter.gel_sum(),
+            self.segmenter.marker_mask()?,
+            self.segmenter.grey()?,
+            self.segmenter.gel_grey()?,
             &mut self.detections,
-        )?;
+        );
         self.tracker.update(&self.detections);
         let mut measurement = TactileMeasurement {
             contact,

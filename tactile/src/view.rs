@@ -8,10 +8,10 @@ use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::Calibration;
-use crate::image::{pad_m_to_pixel, write_rgb, RgbImage, HEIGHT, WIDTH};
-use crate::pipeline::{TactileMeasurement, TactilePipeline};
 use crate::TactileError;
+use crate::calibration::Calibration;
+use crate::image::{HEIGHT, RgbImage, WIDTH, pad_m_to_pixel, write_rgb};
+use crate::pipeline::{TactileMeasurement, TactilePipeline};
 use cablebt_core::spec::tactile as spec;
 
 /// One frame's tactile state, as `cablebt tactile view` prints it.
@@ -110,8 +110,15 @@ pub fn view_frames(
     for path in frames {
         let image = RgbImage::read(path)?;
         let measurement = pipeline.process(WIDTH as u32, HEIGHT as u32, image.data())?;
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("frame.png");
-        let target = if many { out.join(name) } else { out.to_path_buf() };
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("frame.png");
+        let target = if many {
+            out.join(name)
+        } else {
+            out.to_path_buf()
+        };
         let drawn = draw_view(&image, &pipeline, &measurement)?;
         write_rgb(&target, &drawn, 2 * WIDTH, 2 * HEIGHT)?;
         states.push(StateJson::new(&path.display().to_string(), &measurement));
@@ -164,7 +171,16 @@ pub fn draw_view(
         match now {
             Some(now) => {
                 let tip = rest + (now - rest) * ARROW_GAIN;
-                imgproc::arrowed_line(&mut canvas, at(*rest), at(tip), yellow, 1, imgproc::LINE_AA, 0, 0.3)?;
+                imgproc::arrowed_line(
+                    &mut canvas,
+                    at(*rest),
+                    at(tip),
+                    yellow,
+                    1,
+                    imgproc::LINE_AA,
+                    0,
+                    0.3,
+                )?;
             }
             None => {
                 imgproc::circle(&mut canvas, at(*rest), 4, red, 1, imgproc::LINE_AA, 0)?;
@@ -176,13 +192,24 @@ pub fn draw_view(
         let a = c.semi_major_m / spec::M_PER_PX;
         let b = c.semi_minor_m / spec::M_PER_PX;
         let rect = RotatedRect::new(
-            Point2f::new(((center.x + 0.5) * SCALE) as f32, ((center.y + 0.5) * SCALE) as f32),
+            Point2f::new(
+                ((center.x + 0.5) * SCALE) as f32,
+                ((center.y + 0.5) * SCALE) as f32,
+            ),
             Size2f::new((2.0 * a * SCALE) as f32, (2.0 * b * SCALE) as f32),
             c.angle_rad.to_degrees() as f32,
         )?;
         imgproc::ellipse_rotated_rect(&mut canvas, rect, green, 2, imgproc::LINE_AA)?;
         let axis = nalgebra::Vector2::new(c.angle_rad.cos(), c.angle_rad.sin()) * a;
-        imgproc::line(&mut canvas, at(center - axis), at(center + axis), green, 1, imgproc::LINE_AA, 0)?;
+        imgproc::line(
+            &mut canvas,
+            at(center - axis),
+            at(center + axis),
+            green,
+            1,
+            imgproc::LINE_AA,
+            0,
+        )?;
     }
     let lines = [
         format!(
