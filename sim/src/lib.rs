@@ -10,6 +10,7 @@ pub mod gelsight;
 pub mod goal;
 pub mod gripper;
 pub mod ply;
+pub mod referee;
 pub mod render;
 pub mod scenario;
 pub mod snapshot;
