@@ -3,6 +3,9 @@
 //!
 //! `cargo bench -p cablebt-tactile --bench pipeline`
 
+// Criterion's macros generate undocumented functions; setup failures panic.
+#![allow(missing_docs, clippy::expect_used)]
+
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
