@@ -30,6 +30,19 @@ pub enum Backend {
     /// No cable or board physics: a tree whose conditions wait on physical
     /// contact may never see it. For trying the API and for tests.
     Mock {},
+    /// The simulated cell (`cablebt-sim`): the board in `board` (a task file whose
+    /// fixtures are the board's, at their nominal poses) with the noise `seed`
+    /// draws, and tactile perception on its GelSight frames (`touch`).
+    Sim {
+        /// The board's task file.
+        board: std::path::PathBuf,
+        /// The trial's seed.
+        #[serde(default)]
+        seed: u64,
+        /// Where the tactile state comes from.
+        #[serde(default)]
+        touch: crate::simulation::TouchSource,
+    },
 }
 
 impl Default for Backend {
@@ -40,9 +53,17 @@ impl Default for Backend {
 
 impl Backend {
     /// Builds the rig, at its time zero.
-    pub fn build_rig(&self) -> Rig {
+    pub fn build_rig(&self) -> Result<Rig, ApiError> {
         match self {
-            Backend::Mock {} => MockRig::cell_like().rig(),
+            Backend::Mock {} => Ok(MockRig::cell_like().rig()),
+            Backend::Sim { board, seed, touch } => {
+                let board =
+                    crate::task_file::read_task_file(board).map_err(|e| ApiError::Config {
+                        field: "backend.board",
+                        problem: e.to_string(),
+                    })?;
+                Ok(crate::simulation::SimulatedCell::new(&board, *seed, *touch)?.rig)
+            }
         }
     }
 }

@@ -59,6 +59,12 @@ pub enum ApiError {
     /// The control loop's thread could not be started.
     #[error("control loop could not start: {0}")]
     Spawn(#[source] std::io::Error),
+    /// The rig backend could not be built.
+    #[error("backend: {detail}")]
+    Backend {
+        /// What failed.
+        detail: String,
+    },
     /// The server's configuration is invalid.
     #[error("configuration: {field}: {problem}")]
     Config {
@@ -100,7 +106,8 @@ impl ApiError {
             ApiError::Build(_)
             | ApiError::Library(_)
             | ApiError::Spawn(_)
-            | ApiError::Config { .. } => ErrorKind::Internal,
+            | ApiError::Config { .. }
+            | ApiError::Backend { .. } => ErrorKind::Internal,
         }
     }
 }

@@ -17,6 +17,10 @@
 //! - [`convert`]: every wire <-> domain conversion; `service` (private) is the
 //!   thin gRPC edge.
 //! - [`config`]: the server configuration and the rig [`config::Backend`].
+//! - [`run`]: one task on the simulated cell in this process, judged by the
+//!   simulator's referee (the `cablebt run` command).
+//! - [`simulation`]: the simulated cell as a rig backend, with perception on its
+//!   GelSight frames.
 //! - [`error`]: [`error::ApiError`] with the kind the edge maps to a status code.
 
 pub mod config;
@@ -26,8 +30,10 @@ pub mod error;
 pub mod events;
 pub mod execution;
 pub mod plan;
+pub mod run;
 pub mod server;
 mod service;
+pub mod simulation;
 pub mod task_file;
 
 pub use config::{Backend, ControlConfig, ServerConfig};

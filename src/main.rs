@@ -32,6 +32,46 @@ enum Command {
         #[command(subcommand)]
         command: TreeCommand,
     },
+    /// Runs a task on the built-in simulated cell, in this process, and has the
+    /// simulator's referee judge the final physical state.
+    Run {
+        /// The task file.
+        task: PathBuf,
+        /// The physical board (a task file); the task's own fixtures by default.
+        #[arg(long)]
+        board: Option<PathBuf>,
+        /// The trial's seed: fixture placement, calibration, cable, noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Tactile state from the perception on GelSight frames, or the
+        /// simulator's ground truth (an oracle, for debugging only).
+        #[arg(long, value_enum, default_value_t = Touch::Perception)]
+        touch: Touch,
+        /// Control loop rate, Hz.
+        #[arg(long, default_value_t = 250.0)]
+        rate_hz: f64,
+        /// Aborts a run still going after this much simulated time, s.
+        #[arg(long, default_value_t = 300.0)]
+        max_duration_s: f64,
+        /// Print every node status transition, not only the primitives.
+        #[arg(long)]
+        verbose: bool,
+    },
+    /// The simulator.
+    Sim {
+        #[command(subcommand)]
+        command: SimCommand,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
+    /// Tactile perception.
+    Tactile {
+        #[command(subcommand)]
+        command: TactileCommand,
+    },
     /// Serves the cablebt.v1.SkillServer gRPC API, with health and reflection.
     Serve {
         /// Address to listen on.
@@ -53,6 +93,81 @@ enum TreeCommand {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+}
+
+#[derive(Debug, Subcommand)]
+enum SimCommand {
+    /// Renders a board's scene: the point clouds without the cable and with the
+    /// cable routed as the goal, scene.json, and a PNG top view.
+    Render {
+        /// The board's task file.
+        board: PathBuf,
+        /// The trial's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder (created).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchCommand {
+    /// The simulator's real-time factor on one core: a whole 6-fixture scenario
+    /// with every sensor rendering, median over runs.
+    Sim {
+        /// The board (a task file); the first 6-fixture board in boards/ by default.
+        #[arg(long)]
+        board: Option<PathBuf>,
+        /// The trial's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Simulated seconds a run.
+        #[arg(long, default_value_t = 10.0)]
+        sim_seconds: f64,
+        /// Runs; the median is reported.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Also write the report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum TactileCommand {
+    /// Runs the perception on GelSight frames (a PNG, or a folder of PNGs in name
+    /// order), draws what it sees and prints each state as JSON.
+    View {
+        /// A frame, or a folder of frames.
+        frames: PathBuf,
+        /// The no-contact reference frame; the calibration's by default.
+        #[arg(long)]
+        reference: Option<PathBuf>,
+        /// A calibration file; the simulated sensor's calibration by default.
+        #[arg(long)]
+        calibration: Option<PathBuf>,
+        /// Output image (one frame) or folder (several).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Calibrates a sensor (the simulated GelSight) and writes the calibration file.
+    Calibrate {
+        /// The simulated sensor's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where to write the calibration (JSON).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Touch {
+    /// Perception on the GelSight frames.
+    Perception,
+    /// The simulator's ground truth (oracle).
+    GroundTruth,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -79,6 +194,48 @@ fn main() -> ExitCode {
             command: TreeCommand::Show { task, format },
         } => show_tree(&task, format),
         Command::Serve { listen, config } => serve(listen, config.as_deref()),
+        Command::Run {
+            task,
+            board,
+            seed,
+            touch,
+            rate_hz,
+            max_duration_s,
+            verbose,
+        } => run(RunArgs {
+            task,
+            board,
+            seed,
+            touch,
+            rate_hz,
+            max_duration_s,
+            verbose,
+        }),
+        Command::Sim {
+            command: SimCommand::Render { board, seed, out },
+        } => sim_render(&board, seed, &out),
+        Command::Bench {
+            command:
+                BenchCommand::Sim {
+                    board,
+                    seed,
+                    sim_seconds,
+                    runs,
+                    json,
+                },
+        } => bench_sim(board.as_deref(), seed, sim_seconds, runs, json.as_deref()),
+        Command::Tactile {
+            command:
+                TactileCommand::View {
+                    frames,
+                    reference,
+                    calibration,
+                    out,
+                },
+        } => tactile_view(&frames, reference.as_deref(), calibration.as_deref(), &out),
+        Command::Tactile {
+            command: TactileCommand::Calibrate { seed, out },
+        } => tactile_calibrate(seed, &out),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -166,4 +323,250 @@ fn serve(listen: SocketAddr, config_path: Option<&Path>) -> Result<()> {
             .await
             .context("serving")
     })
+}
+
+/// Reads a task file, listing its problems by field path when it is invalid.
+fn read_task(path: &Path) -> Result<cablebt_core::Task> {
+    match read_task_file(path) {
+        Ok(task) => Ok(task),
+        Err(TaskFileError::Invalid { errors, .. }) => {
+            bail!(listing(&format!("{} is invalid", path.display()), &errors))
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+struct RunArgs {
+    task: PathBuf,
+    board: Option<PathBuf>,
+    seed: u64,
+    touch: Touch,
+    rate_hz: f64,
+    max_duration_s: f64,
+    verbose: bool,
+}
+
+fn run(args: RunArgs) -> Result<()> {
+    use cablebt::events::EventKind;
+    let task = read_task(&args.task)?;
+    let board = match &args.board {
+        Some(path) => read_task(path)?,
+        None => task.clone(),
+    };
+    let control = cablebt::ControlConfig {
+        rate_hz: args.rate_hz,
+        realtime: false,
+        max_duration_s: args.max_duration_s,
+    };
+    ServerConfig {
+        control,
+        ..ServerConfig::default()
+    }
+    .check()?;
+    let options = cablebt::run::SimRunOptions {
+        board,
+        seed: args.seed,
+        touch: match args.touch {
+            Touch::Perception => cablebt::simulation::TouchSource::Perception,
+            Touch::GroundTruth => cablebt::simulation::TouchSource::GroundTruth,
+        },
+        control,
+    };
+    println!(
+        "running {} ({} fixtures) on the simulated cell, seed {}",
+        args.task.display(),
+        task.route.len(),
+        args.seed
+    );
+    let bar = indicatif::ProgressBar::new(task.route.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} primitives  {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let started = std::time::Instant::now();
+    let outcome = cablebt::run::run_on_sim(&task, &options, |event| match &event.kind {
+        EventKind::PrimitiveStarted { primitive } => {
+            bar.set_message(format!(
+                "t = {:6.2} s  {} {}",
+                event.time_s, primitive.primitive, primitive.fixture_id
+            ));
+        }
+        EventKind::PrimitiveFinished {
+            primitive,
+            status,
+            detail,
+        } => {
+            bar.println(format!(
+                "t = {:7.2} s  {:<6} {:<12} {:?}{}",
+                event.time_s,
+                primitive.primitive,
+                primitive.fixture_id,
+                status,
+                detail
+                    .as_deref()
+                    .map(|d| format!(": {d}"))
+                    .unwrap_or_default()
+            ));
+            bar.inc(1);
+        }
+        EventKind::NodeStatus {
+            name,
+            previous,
+            status,
+            detail,
+            ..
+        } if args.verbose => bar.println(format!(
+            "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
+            event.time_s,
+            detail
+                .as_deref()
+                .map(|d| format!(" ({d})"))
+                .unwrap_or_default()
+        )),
+        _ => {}
+    })?;
+    bar.finish_and_clear();
+    let execution = &outcome.execution;
+    println!(
+        "execution {}: {} after {:.2} s simulated ({} ticks, {:.1} s wall){}",
+        execution.id,
+        execution.state,
+        execution.elapsed_s,
+        execution.tick_count,
+        started.elapsed().as_secs_f64(),
+        execution
+            .failure_reason
+            .as_deref()
+            .map(|r| format!(": {r}"))
+            .unwrap_or_default()
+    );
+    println!("referee (physical state only):");
+    for fixture in &outcome.verdict.per_fixture {
+        println!(
+            "  {:<12} {:<9} {}  {}",
+            fixture.id,
+            fixture.kind.name(),
+            if fixture.holds { "holds  " } else { "no     " },
+            fixture.detail
+        );
+    }
+    match &outcome.verdict.failure {
+        None => println!("task: SUCCESS"),
+        Some((mode, reason)) => println!("task: FAILED, mode {}: {reason}", mode.letter()),
+    }
+    Ok(())
+}
+
+fn sim_render(board: &Path, seed: u64, out: &Path) -> Result<()> {
+    let task = read_task(board)?;
+    let report = cablebt_sim::render::render_scene(&task, seed, out)
+        .with_context(|| format!("rendering {} into {}", board.display(), out.display()))?;
+    println!(
+        "{}: {} points without the cable, {} with it (slack {:.3} m)",
+        report.scene_json.display(),
+        report.empty_points,
+        report.goal_points,
+        report.slack_m
+    );
+    println!("top view: {}", report.top_view_png.display());
+    Ok(())
+}
+
+/// The first board in boards/ with six fixtures between START and CONNECTOR.
+fn default_bench_board() -> Result<PathBuf> {
+    let dir = PathBuf::from("boards");
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    paths.sort();
+    for path in paths {
+        if read_task(&path).is_ok_and(|t| t.route.len() == 8) {
+            return Ok(path);
+        }
+    }
+    bail!(
+        "no board in {} has 6 fixtures between START and CONNECTOR; pass --board",
+        dir.display()
+    )
+}
+
+fn bench_sim(
+    board: Option<&Path>,
+    seed: u64,
+    sim_seconds: f64,
+    runs: usize,
+    json: Option<&Path>,
+) -> Result<()> {
+    let path = match board {
+        Some(path) => path.to_path_buf(),
+        None => default_bench_board()?,
+    };
+    let task = read_task(&path)?;
+    if !(sim_seconds.is_finite() && sim_seconds > 0.0) {
+        bail!("--sim-seconds must be a positive number, not {sim_seconds}");
+    }
+    println!(
+        "bench sim: {} ({} fixtures), seed {seed}, {sim_seconds} s simulated, {runs} run(s)",
+        path.display(),
+        task.route.len()
+    );
+    let report = cablebt_sim::bench::real_time_factor(&task, seed, sim_seconds, runs.max(1));
+    println!(
+        "real-time factor {:.1} (median wall {:.2} s of {:?}); {} steps of {} s x {} substeps, \
+         {} segments, {} tactile frames, {} camera captures, mean asleep {:.0} %",
+        report.real_time_factor,
+        report.median_wall_s,
+        report.wall_s,
+        report.steps,
+        report.dt_s,
+        report.substeps,
+        report.segments,
+        report.tactile_frames,
+        report.camera_captures,
+        100.0 * report.mean_asleep_fraction
+    );
+    if let Some(json) = json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(json, text).with_context(|| format!("writing {}", json.display()))?;
+        println!("report: {}", json.display());
+    }
+    Ok(())
+}
+
+fn tactile_view(
+    frames: &Path,
+    reference: Option<&Path>,
+    calibration: Option<&Path>,
+    out: &Path,
+) -> Result<()> {
+    let calibration = match calibration {
+        Some(path) => cablebt_tactile::Calibration::load(path)
+            .with_context(|| format!("loading {}", path.display()))?,
+        None => {
+            cablebt_tactile::calibrate_simulated(1).context("calibrating the simulated sensor")?
+        }
+    };
+    let paths = cablebt_tactile::frame_paths(frames)
+        .with_context(|| format!("reading {}", frames.display()))?;
+    let states = cablebt_tactile::view_frames(&paths, reference, &calibration, out)
+        .with_context(|| format!("viewing {}", frames.display()))?;
+    for state in states {
+        println!("{}", serde_json::to_string(&state)?);
+    }
+    Ok(())
+}
+
+fn tactile_calibrate(seed: u64, out: &Path) -> Result<()> {
+    let calibration =
+        cablebt_tactile::calibrate_simulated(seed).context("calibrating the simulated sensor")?;
+    calibration
+        .save(out)
+        .with_context(|| format!("writing {}", out.display()))?;
+    println!(
+        "calibration of the simulated GelSight (seed {seed}): {}",
+        out.display()
+    );
+    Ok(())
 }

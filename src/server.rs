@@ -42,7 +42,7 @@ pub async fn run(
     config.check()?;
     run_on_rig(
         listener,
-        config.backend.build_rig(),
+        config.backend.build_rig()?,
         config.control,
         shutdown,
     )

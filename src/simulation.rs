@@ -1,0 +1,67 @@
+//! The simulated cell as a rig backend: a [`SimCell`] built from a board file and a
+//! seed, with the tactile state the conditions read computed from its GelSight
+//! frames by the real perception (`cablebt-tactile`), or, for debugging only,
+//! taken from the simulator's ground truth.
+
+use std::sync::Arc;
+
+use cablebt_core::Task;
+use cablebt_hw::{Rig, TactileSensor, TactileStateSource};
+use cablebt_sim::{Scenario, SimCell};
+use cablebt_tactile::{TactileEstimator, calibrate_simulated};
+use serde::{Deserialize, Serialize};
+
+use crate::error::ApiError;
+
+/// Where the simulated cell's tactile state comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TouchSource {
+    /// The perception pipeline on the simulated GelSight frames, calibrated on the
+    /// simulated sensor first, exactly as on the real cell.
+    #[default]
+    Perception,
+    /// The simulator's ground truth of the pad contact, with the sensor's latency.
+    /// An oracle for debugging skills; never for reported results.
+    GroundTruth,
+}
+
+/// A simulated cell and the rig that drives it.
+pub struct SimulatedCell {
+    /// The simulator (for snapshots and the referee).
+    pub sim: SimCell,
+    /// Its devices, as the control loop uses them.
+    pub rig: Rig,
+}
+
+impl std::fmt::Debug for SimulatedCell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimulatedCell").finish_non_exhaustive()
+    }
+}
+
+impl SimulatedCell {
+    /// The cell of `board` (the fixtures' nominal poses) with the noise `seed`
+    /// draws, its tactile state from `touch`.
+    pub fn new(board: &Task, seed: u64, touch: TouchSource) -> Result<SimulatedCell, ApiError> {
+        let sim = SimCell::new(Scenario::draw(board, seed));
+        let rig = match touch {
+            TouchSource::GroundTruth => sim.rig(),
+            TouchSource::Perception => {
+                let sensor: Arc<dyn TactileSensor> = sim.rig().tactile;
+                // The simulated sensor's calibration rig presses known loads on the
+                // same gel model (same seed); the pipeline never sees ground truth.
+                let calibration = calibrate_simulated(seed).map_err(|e| ApiError::Backend {
+                    detail: format!("calibrating the simulated GelSight: {e}"),
+                })?;
+                let estimator =
+                    TactileEstimator::new(sensor, &calibration).map_err(|e| ApiError::Backend {
+                        detail: format!("starting tactile perception: {e}"),
+                    })?;
+                let touch: Arc<dyn TactileStateSource> = Arc::new(estimator);
+                sim.rig_with_touch(touch)
+            }
+        };
+        Ok(SimulatedCell { sim, rig })
+    }
+}
