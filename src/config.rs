@@ -139,6 +139,36 @@ mod tests {
     }
 
     #[test]
+    fn sample_sim_config_parses_and_names_its_board() {
+        let text = include_str!("../examples/server-sim.json");
+        let config = ServerConfig::from_json(text).unwrap();
+        config.check().unwrap();
+        assert_eq!(
+            config.backend,
+            Backend::Sim {
+                board: "examples/task.json".into(),
+                seed: 1,
+                touch: crate::simulation::TouchSource::Perception,
+            }
+        );
+    }
+
+    #[test]
+    fn sim_backend_with_a_missing_board_names_the_field() {
+        let backend = Backend::Sim {
+            board: "no/such/board.json".into(),
+            seed: 0,
+            touch: crate::simulation::TouchSource::GroundTruth,
+        };
+        let err = backend
+            .build_rig()
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("backend.board"), "{err}");
+    }
+
+    #[test]
     fn empty_config_takes_the_defaults() {
         let config = ServerConfig::from_json("{}").unwrap();
         assert_eq!(config, ServerConfig::default());

@@ -11,3 +11,4 @@ mod api;
 mod cli;
 mod harness;
 mod services;
+mod sim_run;
