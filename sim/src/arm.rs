@@ -9,7 +9,9 @@
 //!   is `admittance * (wrench_target - wrench_exerted)`, clipped to the
 //!   command's compliant speed limits; the other axes track the target as above.
 //! - **Protective stop**: an external force above
-//!   `spec::arm::PROTECTIVE_STOP_FORCE_N` stops the arm where it is until reset.
+//!   `spec::arm::PROTECTIVE_STOP_FORCE_N` stops the arm where it is until reset;
+//!   after a reset the arm may back out of the contact (force not growing,
+//!   moving along it) without tripping again.
 //! - **Repeatability**: the physical TCP is the controller's pose plus an
 //!   Ornstein-Uhlenbeck position error with the spec's sigma; the measured pose
 //!   is the controller's (the arm cannot see its own error).
@@ -50,6 +52,7 @@ pub struct ArmModel {
     pub position_error_m: Vector3<f64>,
     /// External wrench on the tool in B (about the TCP), from the last step.
     pub wrench_in_board: Wrench,
+    last_force_n: f64,
     rng: Pcg64,
 }
 
@@ -65,6 +68,7 @@ impl ArmModel {
             stop_reason: None,
             position_error_m: Vector3::zeros(),
             wrench_in_board: Wrench::default(),
+            last_force_n: 0.0,
             rng,
         }
     }
@@ -145,7 +149,16 @@ impl ArmModel {
             return;
         }
         let force = wrench_in_board.force_n.norm();
-        if force > spec::arm::PROTECTIVE_STOP_FORCE_N {
+        // The stop trips on a contact force over the limit unless the arm is
+        // already backing out of it (after a reset, moving away is allowed).
+        let backing_out = force <= self.last_force_n
+            && self
+                .twist_in_board
+                .linear_m_per_s
+                .dot(&wrench_in_board.force_n)
+                > 0.0;
+        self.last_force_n = force;
+        if force > spec::arm::PROTECTIVE_STOP_FORCE_N && !backing_out {
             self.mode = ArmMode::ProtectiveStop;
             self.stop_reason = Some(format!(
                 "contact force {force:.1} N above {:.0} N",

@@ -16,7 +16,8 @@
 //!   the cable at 0.08 m/s; open to 30 mm; descend until the fingertips are
 //!   0.5 mm over the board; grasp at 15 N; lift 4 cm while pulling 5 cm
 //!   away from the clamp side; carry the cable 10 cm sideways; release to 30 mm;
-//!   rise 5 cm. A protective stop is reset and the cycle starts over.
+//!   rise 5 cm. After a protective stop (a taut cable, a fixture in the way) the
+//!   stop is reset, the fingers let go and the cycle goes on from the rise.
 
 use std::time::Instant;
 
@@ -41,15 +42,31 @@ pub const CONTROL_PERIOD_S: f64 = 0.002;
 /// TCP speed of the scripted motion, m/s.
 pub const MOTION_SPEED_M_PER_S: f64 = 0.08;
 
+/// CPU time this thread has run, s, where the platform tells it
+/// (`/proc/thread-self/schedstat` on Linux); `None` elsewhere.
+pub fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 /// What a bench run measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchReport {
-    /// Simulated seconds over wall seconds, median over the runs.
+    /// Simulated seconds over the seconds one core spent on them, median over
+    /// the runs: thread CPU time where the platform reports it (so a machine
+    /// shared with other work does not distort it), wall time otherwise.
     pub real_time_factor: f64,
+    /// Simulated seconds over wall seconds, median over the runs.
+    pub wall_real_time_factor: f64,
     /// Median wall time of a run, s.
     pub median_wall_s: f64,
     /// Wall time of each run, s.
     pub wall_s: Vec<f64>,
+    /// Thread CPU time of each run, s (empty where not available).
+    pub cpu_s: Vec<f64>,
+    /// Whether `real_time_factor` comes from CPU time (else wall time).
+    pub factor_from_cpu_time: bool,
     /// Simulated time of each run, s.
     pub sim_seconds: f64,
     /// Physics steps a run.
@@ -68,6 +85,10 @@ pub struct BenchReport {
     pub camera_captures: u64,
     /// Grasps that took hold in the last run.
     pub grasps: u32,
+    /// Grasps that closed on nothing in the last run.
+    pub failed_grasps: u32,
+    /// Protective stops in the last run (reset by the script).
+    pub protective_stops: u32,
     /// Mean fraction of cable nodes asleep over the last run.
     pub mean_asleep_fraction: f64,
     /// The seed.
@@ -107,6 +128,7 @@ pub fn real_time_factor_with(
 ) -> BenchReport {
     let scenario = Scenario::draw(task, seed);
     let mut wall = Vec::with_capacity(runs.max(1));
+    let mut cpu = Vec::with_capacity(runs.max(1));
     let mut last = RunStats::default();
     let mut setup_wall_s = 0.0;
     for _ in 0..runs.max(1) {
@@ -114,16 +136,28 @@ pub fn real_time_factor_with(
         let cell = SimCell::with_config(scenario.clone(), config);
         setup_wall_s = setup.elapsed().as_secs_f64();
         let start = Instant::now();
+        let cpu_start = thread_cpu_s();
         last = run_script(&cell, sim_seconds, camera_period_s);
         wall.push(start.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (cpu_start, thread_cpu_s()) {
+            cpu.push(b - a);
+        }
     }
-    let mut sorted = wall.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
+    let median_of = |v: &[f64]| {
+        let mut sorted = v.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        sorted[sorted.len() / 2]
+    };
+    let median = median_of(&wall);
+    let from_cpu = cpu.len() == wall.len();
+    let one_core = if from_cpu { median_of(&cpu) } else { median };
     BenchReport {
-        real_time_factor: sim_seconds / median,
+        real_time_factor: sim_seconds / one_core,
+        wall_real_time_factor: sim_seconds / median,
         median_wall_s: median,
         wall_s: wall,
+        cpu_s: cpu,
+        factor_from_cpu_time: from_cpu,
         sim_seconds,
         steps: last.steps,
         dt_s: config.dt_s,
@@ -133,6 +167,8 @@ pub fn real_time_factor_with(
         tactile_frames: last.tactile_frames,
         camera_captures: last.camera_captures,
         grasps: last.grasps,
+        failed_grasps: last.failed_grasps,
+        protective_stops: last.protective_stops,
         mean_asleep_fraction: last.asleep_fraction,
         seed,
         board_id: task.board_id.clone(),
@@ -148,6 +184,8 @@ struct RunStats {
     tactile_frames: u64,
     camera_captures: u64,
     grasps: u32,
+    failed_grasps: u32,
+    protective_stops: u32,
     asleep_fraction: f64,
     camera_wall_s: f64,
 }
@@ -190,10 +228,15 @@ fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStat
             next_camera += camera_period_s;
         }
         if matches!(rig.arm.state().map(|s| s.mode), Ok(ArmMode::ProtectiveStop)) {
+            stats.protective_stops += 1;
             let _ = rig.arm.reset_protective_stop();
             tcp = cell.snapshot().tcp_in_board;
-            waypoint = tcp * Isometry3::translation(0.0, 0.0, -0.05);
-            phase = Phase::Rise;
+            waypoint = tcp;
+            // Let go first, then rise from where it stopped.
+            phase = match rig.gripper.release(0.03, 0.1) {
+                Ok(op) => Phase::Release(op),
+                Err(_) => Phase::Rise,
+            };
         }
         let reached = step_towards(&mut tcp, &waypoint, MOTION_SPEED_M_PER_S * CONTROL_PERIOD_S);
         phase = match phase {
@@ -221,6 +264,7 @@ fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStat
                     Phase::Lift
                 }
                 _ => {
+                    stats.failed_grasps += 1;
                     waypoint.translation.vector.z += 0.05;
                     Phase::Rise
                 }
@@ -270,7 +314,21 @@ fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStat
 fn plan_approach(cell: &SimCell, arc_m: f64) -> Isometry3<f64> {
     let snap = cell.snapshot();
     let line = &snap.cable_centreline_in_board_m;
-    let k = ((arc_m / cable_segment_length_m()).round() as usize).clamp(1, line.len() - 2);
+    // The nearest node at or past `arc_m` whose surroundings (4 cm) are clear of
+    // every fixture, so the fingers come down on the board.
+    let first = ((arc_m / cable_segment_length_m()).round() as usize).clamp(1, line.len() - 2);
+    let scenario = cell.scenario();
+    let clear = |k: usize| {
+        let q = nalgebra::Point2::new(line[k].x, line[k].y);
+        scenario
+            .fixtures
+            .iter()
+            .all(|f| crate::scenario::footprint_distance_m(f, q) > 0.04)
+    };
+    let k = (first..line.len() - 2)
+        .chain(1..first)
+        .find(|&k| clear(k))
+        .unwrap_or(first);
     let p = line[k];
     let d = line[k + 1] - line[k - 1];
     let yaw = d.y.atan2(d.x);

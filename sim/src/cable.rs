@@ -172,6 +172,17 @@ pub fn rotate_by(q: &UnitQuaternion<f64>, dtheta: &Vector3<f64>) -> UnitQuaterni
     UnitQuaternion::new_normalize(qq + (w * qq) * 0.5)
 }
 
+/// The third material axis d3 (the tangent) of frame `q`: the rotation's last column.
+#[inline]
+pub fn tangent_of(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    Vector3::new(
+        2.0 * (x * z + w * y),
+        2.0 * (y * z - w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
 /// Angular velocity (world) that turns `from` into `to` in `h` seconds.
 #[inline]
 pub fn angular_velocity(
@@ -275,6 +286,8 @@ pub struct Cable {
     /// Whether a segment takes part in the substep's solve (false when its
     /// frame and both its nodes are held: asleep, clamped, gripped).
     pub busy: Vec<bool>,
+    /// Maximal runs of busy segments: the only places the substep works on.
+    pub ranges: Vec<std::ops::Range<usize>>,
     /// Rest Darboux vectors between neighbouring frames (the cable's permanent
     /// set), segments - 1.
     pub rest_darboux: Vec<Vector3<f64>>,
@@ -383,6 +396,7 @@ impl Cable {
             omega: vec![Vector3::zeros(); n_seg],
             q_fixed: vec![false; n_seg],
             busy: vec![true; n_seg],
+            ranges: std::iter::once(0..n_seg).collect(),
             rest_darboux: (0..n_seg.saturating_sub(1))
                 .map(|j| darboux(&q[j], &q[j + 1]))
                 .collect(),
@@ -421,6 +435,27 @@ impl Cable {
         for j in 0..self.q.len() {
             self.busy[j] = !(self.q_fixed[j] && fixed(self, j) && fixed(self, j + 1));
         }
+        self.ranges.clear();
+        let mut j = 0;
+        while j < self.busy.len() {
+            if self.busy[j] {
+                let start = j;
+                while j < self.busy.len() && self.busy[j] {
+                    j += 1;
+                }
+                self.ranges.push(start..j);
+            } else {
+                j += 1;
+            }
+        }
+    }
+
+    /// Bend pairs `(j, j + 1)` touching busy segments, run by run.
+    fn busy_pairs(&self) -> impl Iterator<Item = usize> + '_ {
+        let last_pair = self.q.len().saturating_sub(1);
+        self.ranges
+            .iter()
+            .flat_map(move |r| r.start.saturating_sub(1)..r.end.min(last_pair))
     }
 
     /// Whether node `k` is the plug's attachment (moved through the plug).
@@ -513,9 +548,11 @@ impl Cable {
     pub fn predict(&mut self, h: f64, gravity: &Vector3<f64>, damping_per_s: f64) {
         let keep = 1.0 / (1.0 + damping_per_s * h);
         let n = self.x.len();
-        for k in 0..n {
-            self.x_prev[k] = self.x[k];
-            self.reaction[k] = Vector3::zeros();
+        self.x_prev.copy_from_slice(&self.x);
+        self.q_prev.copy_from_slice(&self.q);
+        self.reaction.fill(Vector3::zeros());
+        let ranges = std::mem::take(&mut self.ranges);
+        for k in ranges.iter().flat_map(|r| r.start..=r.end) {
             if self.is_plug_node(k) {
                 continue;
             }
@@ -532,8 +569,7 @@ impl Cable {
                 }
             }
         }
-        for j in 0..self.q.len() {
-            self.q_prev[j] = self.q[j];
+        for j in ranges.iter().flat_map(|r| r.clone()) {
             if self.q_fixed[j] {
                 self.omega[j] = Vector3::zeros();
                 continue;
@@ -541,6 +577,7 @@ impl Cable {
             self.omega[j] *= keep;
             self.q[j] = rotate_by(&self.q[j], &(self.omega[j] * h));
         }
+        self.ranges = ranges;
         if let Some(p) = &mut self.plug {
             p.com_prev = p.com;
             p.rot_prev = p.rot;
@@ -564,19 +601,22 @@ impl Cable {
     /// Updates velocities from the substep's motion and stores the damping reference.
     pub fn update_velocities(&mut self, h: f64) {
         let inv_h = 1.0 / h;
-        for k in 0..self.x.len() {
+        let ranges = std::mem::take(&mut self.ranges);
+        for k in ranges.iter().flat_map(|r| r.start..=r.end) {
             self.v[k] = match self.mobility[k] {
                 Mobility::Fixed => Vector3::zeros(),
                 _ => (self.x[k] - self.x_prev[k]) * inv_h,
             };
         }
-        for j in 0..self.q.len() {
+        for j in ranges.iter().flat_map(|r| r.clone()) {
             self.omega[j] = if self.q_fixed[j] {
                 Vector3::zeros()
             } else {
+                self.q[j] = UnitQuaternion::new_normalize(self.q[j].into_inner());
                 angular_velocity(&self.q_prev[j], &self.q[j], h)
             };
         }
+        self.ranges = ranges;
         if let Some(p) = &mut self.plug {
             if p.awake {
                 p.vel = (p.com - p.com_prev) * inv_h;
@@ -594,10 +634,8 @@ impl Cable {
     /// yield remains (perfect plasticity, return mapping). Called once a step.
     pub fn plastic_flow(&mut self) {
         let y = self.yield_rotation_rad;
-        for j in 0..self.rest_darboux.len() {
-            if !self.busy[j] && !self.busy[j + 1] {
-                continue;
-            }
+        let pairs: Vec<usize> = self.busy_pairs().collect();
+        for j in pairs {
             let elastic = darboux(&self.q[j], &self.q[j + 1]) - self.rest_darboux[j];
             let m = elastic.norm();
             if m > y {
@@ -625,10 +663,9 @@ impl Cable {
             Mobility::Free if !c.is_plug_node(k) => c.base_inv_mass(k),
             _ => 0.0,
         };
-        for j in 0..n_seg.saturating_sub(1) {
-            if !self.busy[j] && !self.busy[j + 1] {
-                continue;
-            }
+        let pairs: Vec<usize> = self.busy_pairs().collect();
+        let _ = n_seg;
+        for j in pairs {
             let (w0, w1, w2) = (w_of(self, j), w_of(self, j + 1), w_of(self, j + 2));
             let wsum = (w0 + 4.0 * w1 + w2) / (l * l);
             if wsum > 0.0 {
@@ -671,12 +708,10 @@ impl Cable {
     /// Projects every shear constraint once (Gauss-Seidel, zero compliance).
     pub fn solve_shear(&mut self) {
         let l = self.params.segment_length_m;
-        for j in 0..self.q.len() {
-            if !self.busy[j] {
-                continue;
-            }
+        let ranges = std::mem::take(&mut self.ranges);
+        for j in ranges.iter().flat_map(|r| r.clone()) {
             let wq = self.seg_w(j);
-            let d3 = self.q[j] * Vector3::z();
+            let d3 = tangent_of(&self.q[j]);
             let e = self.x[j + 1] - self.x[j];
             let cp = e - d3 * e.dot(&d3);
             let mag = cp.norm();
@@ -698,6 +733,7 @@ impl Cable {
                 self.q[j] = rotate_by(&self.q[j], &dtheta);
             }
         }
+        self.ranges = ranges;
     }
 
     /// Projects every bend-twist constraint once (Gauss-Seidel), including the
@@ -709,6 +745,9 @@ impl Cable {
         let alpha = Vector3::new(l / ei, l / ei, l / gj);
         let h2 = h * h;
         let n_seg = self.q.len();
+        // Two free frames: the usual case, its denominators computed once.
+        let common_w = 2.0 * self.seg_inv_inertia;
+        let common_inv = (alpha / h2).map(|a| 1.0 / (common_w + a));
         if let Some(clamp) = self.clamp_frame {
             let w1 = self.seg_w(0);
             if w1 > 0.0 {
@@ -720,17 +759,23 @@ impl Cable {
                 self.q[0] = rotate_by(&self.q[0], &dtheta);
             }
         }
-        for j in 0..n_seg.saturating_sub(1) {
-            if !self.busy[j] && !self.busy[j + 1] {
-                continue;
-            }
+        let ranges = std::mem::take(&mut self.ranges);
+        let last_pair = n_seg.saturating_sub(1);
+        for j in ranges
+            .iter()
+            .flat_map(|r| r.start.saturating_sub(1)..r.end.min(last_pair))
+        {
             let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
             let wsum = wa + wb;
             if wsum <= 0.0 {
                 continue;
             }
             let c = darboux(&self.q[j], &self.q[j + 1]) - self.rest_darboux[j];
-            let dl = bend_multiplier(&c, &alpha, h2, wsum);
+            let dl = if wsum == common_w {
+                -c.component_mul(&common_inv)
+            } else {
+                bend_multiplier(&c, &alpha, h2, wsum)
+            };
             let dl_world = self.q[j] * dl;
             if wa > 0.0 {
                 self.q[j] = rotate_by(&self.q[j], &(-dl_world * wa));
@@ -739,6 +784,7 @@ impl Cable {
                 self.q[j + 1] = rotate_by(&self.q[j + 1], &(dl_world * wb));
             }
         }
+        self.ranges = ranges;
         if n_seg > 0 {
             let last = n_seg - 1;
             let wa = self.seg_w(last);
@@ -788,91 +834,84 @@ impl Cable {
         s.upper.resize(n_seg, 0.0);
         s.rhs.resize(n_seg, 0.0);
         s.active.resize(n_seg, false);
-        for j in 0..n_seg {
-            if !self.busy[j] {
-                continue;
+        let ranges = std::mem::take(&mut self.ranges);
+        for r in &ranges {
+            for j in r.clone() {
+                let e = self.x[j + 1] - self.x[j];
+                let len = e.norm();
+                s.n[j] = if len > 1e-13 {
+                    e / len
+                } else {
+                    tangent_of(&self.q[j])
+                };
+                s.c[j] = len - l;
             }
-            let e = self.x[j + 1] - self.x[j];
-            let len = e.norm();
-            s.n[j] = if len > 1e-13 {
-                e / len
-            } else {
-                self.q[j] * Vector3::z()
-            };
-            s.c[j] = len - l;
+            // Forward elimination.
+            let mut prev_active = false;
+            for j in r.clone() {
+                let nj = s.n[j];
+                let wa_n = self.inv_mass_mul(j, &nj);
+                let wb_n = self.inv_mass_mul(j + 1, &nj);
+                let mut diag = nj.dot(&wa_n) + nj.dot(&wb_n);
+                let active = diag > 0.0;
+                s.active[j] = active;
+                if !active {
+                    s.diag[j] = 1.0;
+                    s.upper[j] = 0.0;
+                    s.rhs[j] = 0.0;
+                    prev_active = false;
+                    continue;
+                }
+                diag += alpha_t;
+                let mut rhs = -s.c[j];
+                if j > r.start && prev_active {
+                    // Coupling with j - 1 through node j.
+                    let lower = -s.n[j - 1].dot(&wa_n);
+                    let m = lower / s.diag[j - 1];
+                    diag -= m * s.upper[j - 1];
+                    rhs -= m * s.rhs[j - 1];
+                }
+                let upper = if j + 1 < r.end {
+                    -s.n[j + 1].dot(&wb_n)
+                } else {
+                    0.0
+                };
+                s.diag[j] = diag;
+                s.upper[j] = upper;
+                s.rhs[j] = rhs;
+                prev_active = true;
+            }
+            // Back substitution: rhs becomes the multiplier.
+            for j in r.clone().rev() {
+                if !s.active[j] {
+                    s.rhs[j] = 0.0;
+                    continue;
+                }
+                let next = if j + 1 < r.end && s.active[j + 1] {
+                    s.upper[j] * s.rhs[j + 1]
+                } else {
+                    0.0
+                };
+                s.rhs[j] = (s.rhs[j] - next) / s.diag[j];
+            }
+            // Apply: node k gets n[k-1] dl[k-1] - n[k] dl[k].
+            for k in r.start..=r.end {
+                let before = k > r.start && s.active[k - 1];
+                let after = k < r.end && s.active[k];
+                if !before && !after {
+                    continue;
+                }
+                let mut p = Vector3::zeros();
+                if before {
+                    p += s.n[k - 1] * s.rhs[k - 1];
+                }
+                if after {
+                    p -= s.n[k] * s.rhs[k];
+                }
+                self.apply(k, &p);
+            }
         }
-        // Forward elimination.
-        let mut prev_active = false;
-        for j in 0..n_seg {
-            if !self.busy[j] {
-                s.active[j] = false;
-                s.diag[j] = 1.0;
-                s.upper[j] = 0.0;
-                s.rhs[j] = 0.0;
-                prev_active = false;
-                continue;
-            }
-            let nj = s.n[j];
-            let wa_n = self.inv_mass_mul(j, &nj);
-            let wb_n = self.inv_mass_mul(j + 1, &nj);
-            let mut diag = nj.dot(&wa_n) + nj.dot(&wb_n);
-            let active = diag > 0.0;
-            s.active[j] = active;
-            if !active {
-                s.diag[j] = 1.0;
-                s.upper[j] = 0.0;
-                s.rhs[j] = 0.0;
-                prev_active = false;
-                continue;
-            }
-            diag += alpha_t;
-            let mut rhs = -s.c[j];
-            if j > 0 && prev_active {
-                // Coupling with j - 1 through node j.
-                let lower = -s.n[j - 1].dot(&wa_n);
-                let m = lower / s.diag[j - 1];
-                diag -= m * s.upper[j - 1];
-                rhs -= m * s.rhs[j - 1];
-            }
-            let upper = if j + 1 < n_seg {
-                -s.n[j + 1].dot(&wb_n)
-            } else {
-                0.0
-            };
-            s.diag[j] = diag;
-            s.upper[j] = upper;
-            s.rhs[j] = rhs;
-            prev_active = true;
-        }
-        // Back substitution: rhs becomes the multiplier.
-        for j in (0..n_seg).rev() {
-            if !s.active[j] {
-                s.rhs[j] = 0.0;
-                continue;
-            }
-            let next = if j + 1 < n_seg && s.active[j + 1] {
-                s.upper[j] * s.rhs[j + 1]
-            } else {
-                0.0
-            };
-            s.rhs[j] = (s.rhs[j] - next) / s.diag[j];
-        }
-        // Apply: node k gets n[k-1] dl[k-1] - n[k] dl[k].
-        for k in 0..self.x.len() {
-            let before = k > 0 && s.active[k - 1];
-            let after = k < n_seg && s.active[k];
-            if !before && !after {
-                continue;
-            }
-            let mut p = Vector3::zeros();
-            if before {
-                p += s.n[k - 1] * s.rhs[k - 1];
-            }
-            if after {
-                p -= s.n[k] * s.rhs[k];
-            }
-            self.apply(k, &p);
-        }
+        self.ranges = ranges;
         self.stretch_scratch = s;
     }
 }

@@ -520,6 +520,16 @@ impl World {
             .map(|hd| self.cable.x[hd.node])
             .collect();
 
+        let n_nodes = self.cable.nodes();
+        let boundary: Vec<usize> = (0..n_nodes)
+            .filter(|&k| {
+                (self.sleep.asleep[k]
+                    && ((k > 0 && !self.sleep.asleep[k - 1])
+                        || (k + 1 < n_nodes && !self.sleep.asleep[k + 1])))
+                    || self.cable.is_plug_node(k)
+            })
+            .collect();
+
         // 4. Substeps.
         for s in 0..substeps {
             let a = s as f64 / substeps as f64;
@@ -530,8 +540,11 @@ impl World {
             let width_b = width0 + (width1 - width0) * b;
             let fingers_a = finger_poses(&tcp_a, width_a);
             let fingers_b = finger_poses(&tcp_b, width_b);
-            self.update_grip_membership(&tcp_a);
-            self.assign_mobility(&tcp_a);
+            // Mobility changes within a step only where the fingers pinch.
+            if s == 0 || self.grip.active || self.gripper.pinching() {
+                self.update_grip_membership(&tcp_a);
+                self.assign_mobility(&tcp_a);
+            }
 
             for (k, f) in &self.external_forces {
                 if *k < self.cable.nodes() {
@@ -592,10 +605,10 @@ impl World {
                 holder_accum[i] += self.cable.reaction[hd.node] / (h * h);
             }
             if self.config.sleeping {
-                for k in 0..self.cable.nodes() {
-                    if self.sleep.asleep[k] || self.cable.is_plug_node(k) {
-                        self.sleep.force[k] += self.cable.reaction[k] / (h * h * substeps as f64);
-                    }
+                // Only the ends of sleeping runs (and the plug) feel the awake cable.
+                let scale = 1.0 / (h * h * substeps as f64);
+                for &k in &boundary {
+                    self.sleep.force[k] += self.cable.reaction[k] * scale;
                 }
             }
         }
@@ -746,7 +759,13 @@ impl World {
         {
             let r = forces[n - 1];
             let plug_weight = spec::plug::MASS_KG * g;
-            if r.dot(&up) > plug_weight || r.norm() > mu * plug_weight {
+            let lift = r.dot(&up);
+            let horizontal = (r - up * lift).norm();
+            let moving = n >= 2 && self.cable.v[n - 2].norm() > WAKE_SPEED_M_PER_S;
+            if moving
+                || lift > 2.0 * plug_weight
+                || horizontal > mu * plug_weight + WAKE_FORCE_TOLERANCE_N
+            {
                 p.awake = true;
                 self.sleep.plug_calm = 0;
             }

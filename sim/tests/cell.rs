@@ -1,4 +1,5 @@
 //! The simulated cell through its `hw` rig: determinism and the device contracts.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // test helpers outside #[test] fns
 
 use std::sync::Arc;
 
