@@ -398,7 +398,7 @@ pub mod goal_layout {
     /// A stretch carrying slack stays straight this far from each end, m.
     pub const SLACK_LEAD_M: f64 = 0.010;
     /// Bend radius of the arcs of a slack bump, m.
-    pub const SLACK_BEND_RADIUS_M: f64 = 0.030;
+    pub const SLACK_BEND_RADIUS_M: f64 = 0.020;
     /// The steepest a slack bump turns off its stretch, rad (85 degrees).
     pub const SLACK_MAX_ANGLE_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
 }

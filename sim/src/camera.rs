@@ -104,7 +104,7 @@ impl Primitive {
         match self {
             Self::Cuboid(s) => s.cast_local_ray(ray, max_toi, true),
             Self::Cylinder(s) => s.cast_local_ray(ray, max_toi, true),
-            Self::Capsule(s) => s.cast_local_ray(ray, max_toi, true),
+            Self::Capsule(s) => capsule_ray(s, ray).filter(|t| *t <= max_toi),
             Self::Convex(s) => s.cast_local_ray(ray, max_toi, true),
         }
     }
@@ -113,6 +113,50 @@ impl Primitive {
     pub fn contains_local_point(&self, point: &Point3<f64>) -> bool {
         self.shape().contains_local_point(point)
     }
+}
+
+/// First hit of a ray (from outside) on a capsule, in units of the ray's
+/// direction, solved in closed form (parry's general convex cast is an
+/// iterative GJK, many times slower for the thousand capsules of a cable).
+fn capsule_ray(capsule: &Capsule, ray: &Ray) -> Option<f64> {
+    let scale = ray.dir.norm();
+    if scale == 0.0 {
+        return None;
+    }
+    let rd = ray.dir / scale;
+    let (pa, pb, r) = (capsule.segment.a, capsule.segment.b, capsule.radius);
+    let ba = pb - pa;
+    let oa = ray.origin - pa;
+    let baba = ba.dot(&ba);
+    let bard = ba.dot(&rd);
+    let baoa = ba.dot(&oa);
+    let a = baba - bard * bard;
+    if a > 1e-12 * baba.max(1e-12) {
+        let b = baba * rd.dot(&oa) - baoa * bard;
+        let c = baba * oa.dot(&oa) - baoa * baoa - r * r * baba;
+        let h = b * b - a * c;
+        if h < 0.0 {
+            return None;
+        }
+        let t = (-b - h.sqrt()) / a;
+        let y = baoa + t * bard;
+        if y > 0.0 && y < baba {
+            return (t >= 0.0).then_some(t / scale);
+        }
+    }
+    // The caps: the nearer sphere hit of the two ends.
+    [pa, pb]
+        .iter()
+        .filter_map(|end| {
+            let oc = ray.origin - end;
+            let b = rd.dot(&oc);
+            let h = b * b - (oc.dot(&oc) - r * r);
+            (h >= 0.0).then(|| -b - h.sqrt()).filter(|t| *t >= 0.0)
+        })
+        .fold(None, |best: Option<f64>, t| {
+            Some(best.map_or(t, |b| b.min(t)))
+        })
+        .map(|t| t / scale)
 }
 
 /// One coloured convex solid of the scene, in B.
@@ -954,6 +998,38 @@ mod tests {
     }
 
     #[test]
+    fn closed_form_capsule_cast_agrees_with_parry() {
+        let capsule = Capsule::new(
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.03, 0.01, -0.02),
+            0.002,
+        );
+        let mut hits = 0;
+        for i in 0..40 {
+            for j in 0..40 {
+                let origin = Point3::new(
+                    -0.01 + 0.001 * f64::from(i),
+                    -0.01 + 0.0006 * f64::from(j),
+                    0.5,
+                );
+                let ray = Ray::new(origin, Vector3::new(0.05, 0.01, -1.0));
+                let ours = capsule_ray(&capsule, &ray);
+                let theirs = capsule.cast_local_ray(&ray, 10.0, true);
+                assert_eq!(
+                    ours.is_some(),
+                    theirs.is_some(),
+                    "ray {i} {j}: {ours:?} vs {theirs:?}"
+                );
+                if let (Some(a), Some(b)) = (ours, theirs) {
+                    hits += 1;
+                    assert!((a - b).abs() < 1e-7, "ray {i} {j}: {a} vs {b}");
+                }
+            }
+        }
+        assert!(hits > 20, "only {hits} rays hit");
+    }
+
+    #[test]
     fn capture_is_deterministic_for_a_seed() {
         let scenario = small_scenario();
         let a = capture(
@@ -1002,6 +1078,88 @@ mod tests {
             between * 10 > mixed.len() * 8,
             "{between} of {} mixed points float between fixture tops and board",
             mixed.len()
+        );
+    }
+}
+
+/// Wall-clock timing of captures, for the README's figures:
+/// `cargo test --release -p cablebt-sim --lib capture_timing -- --ignored --nocapture`.
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    #[ignore]
+    fn capture_timing() {
+        let task = cablebt_core::taskfile::read_task_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../boards/board4.json"
+        )))
+        .unwrap();
+        let scenario = Scenario::draw(&task, 1);
+        let goal = crate::goal::goal_layout(&scenario).unwrap();
+        let scene = CameraScene {
+            cable_centreline_in_board_m: Some(goal.centreline_in_board_m.clone()),
+            plug_shell_in_board: Some(goal.plug_shell_in_board),
+            tcp_in_board: Some(Isometry3::from_parts(
+                Translation3::new(0.3, 0.2, 0.08),
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+            )),
+            gripper_width_m: 0.02,
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let t0 = std::time::Instant::now();
+        let model = KinectModel::new(&scenario);
+        let t1 = std::time::Instant::now();
+        let n = 10;
+        let mut points = 0;
+        for _ in 0..n {
+            points = model.capture(&scene, &mut rng).points_in_camera_m.len();
+        }
+        let t2 = std::time::Instant::now();
+        for (what, sc) in [
+            ("nothing", CameraScene::default()),
+            (
+                "cable",
+                CameraScene {
+                    plug_shell_in_board: None,
+                    tcp_in_board: None,
+                    ..scene.clone()
+                },
+            ),
+            (
+                "gripper",
+                CameraScene {
+                    cable_centreline_in_board_m: None,
+                    plug_shell_in_board: None,
+                    ..scene.clone()
+                },
+            ),
+        ] {
+            let t = std::time::Instant::now();
+            let _ = model.render_depth(&sc);
+            let t_depth = t.elapsed();
+            let t = std::time::Instant::now();
+            let _ = model.capture(&sc, &mut rng);
+            println!(
+                "{what}: depth {:.1} ms, capture {:.1} ms",
+                t_depth.as_secs_f64() * 1e3,
+                t.elapsed().as_secs_f64() * 1e3
+            );
+        }
+        let one_shot = {
+            let t = std::time::Instant::now();
+            let _ = capture(&scenario, &scene, &mut rng);
+            t.elapsed()
+        };
+        println!(
+            "static scene {:.1} ms; capture with cable ({} nodes), plug and gripper {:.1} ms ({} points); one-shot capture() {:.1} ms",
+            (t1 - t0).as_secs_f64() * 1e3,
+            goal.centreline_in_board_m.len(),
+            (t2 - t1).as_secs_f64() * 1e3 / f64::from(n),
+            points,
+            one_shot.as_secs_f64() * 1e3
         );
     }
 }
