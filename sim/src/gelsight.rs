@@ -246,6 +246,7 @@ impl GelSight {
             self.stamps.stamp(&mut rgb, &px);
             *last_px = px;
         }
+        // Sensor noise comes last, on the imaged gel.
         let offset = self.rng.random_range(0..=NOISE_TABLE_LEN - FRAME_BYTES);
         add_noise(&mut rgb, &self.noise[offset..offset + FRAME_BYTES]);
         (rgb, truth)
@@ -551,11 +552,23 @@ fn shade_imprint(rgb: &mut [u8], imprint: &Imprint, model: &GelSightModel) {
         if col1 < 0.0 || col0 as f64 > col1 {
             continue;
         }
-        for col in col0..=col1 as usize {
-            let dx = col as f64 - center_px.x;
-            // Coordinates along the major and minor axes, normalised by them.
-            let u = (dx * cos + dy * sin) / a_px;
-            let v = (-dx * sin + dy * cos) / b_px;
+        // Along the row u, v and the shading change linearly with the column.
+        let dx0 = col0 as f64 - center_px.x;
+        let (u0, du) = ((dx0 * cos + dy * sin) / a_px, cos / a_px);
+        let (v0, dv) = ((-dx0 * sin + dy * cos) / b_px, -sin / b_px);
+        let shade = |u: f64, v: f64| {
+            let slope = Vector2::new(u * cos - v * sin, u * sin + v * cos);
+            lights.map(|light| model.imprint_tint + model.imprint_shading * light.dot(&slope))
+        };
+        let start = shade(u0, v0);
+        let step = {
+            let next = shade(u0 + du, v0 + dv);
+            [next[0] - start[0], next[1] - start[1], next[2] - start[2]]
+        };
+        let row_pixels = &mut rgb[(row * WIDTH + col0) * 3..(row * WIDTH + col1 as usize + 1) * 3];
+        for (k, pixel) in row_pixels.chunks_exact_mut(3).enumerate() {
+            let kf = k as f64;
+            let (u, v) = (u0 + du * kf, v0 + dv * kf);
             let s2 = u * u + v * v;
             let coverage = if s2 <= inner2 {
                 1.0
@@ -568,15 +581,10 @@ fn shade_imprint(rgb: &mut [u8], imprint: &Imprint, model: &GelSightModel) {
             if coverage <= 0.0 {
                 continue;
             }
-            // Slope of the imprint, in P, as a unit-disc vector.
-            let slope = Vector2::new(u * cos - v * sin, u * sin + v * cos);
-            let base = (row * WIDTH + col) * 3;
-            for (channel, light) in lights.iter().enumerate() {
-                let delta =
-                    coverage * (model.imprint_tint + model.imprint_shading * light.dot(&slope));
+            for (channel, value) in pixel.iter_mut().enumerate() {
+                let delta = coverage * (start[channel] + step[channel] * kf);
                 // Saturating cast; + 0.5 rounds.
-                let value = f64::from(rgb[base + channel]) + delta + 0.5;
-                rgb[base + channel] = value as u8;
+                *value = (f64::from(*value) + delta + 0.5) as u8;
             }
         }
     }

@@ -124,3 +124,59 @@ impl TactileEvents {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn held(normal_n: f64) -> TactileState {
+        TactileState {
+            contact: true,
+            normal_force_n: normal_n,
+            ..TactileState::default()
+        }
+    }
+
+    #[test]
+    fn grip_is_firm_loose_or_in_between() {
+        let t = EventThresholds::default();
+        assert!(TactileEvents::detect(&held(10.0), &t).grip_firm);
+        assert!(TactileEvents::detect(&held(2.0), &t).grip_loose);
+        let between = TactileEvents::detect(&held(6.0), &t);
+        assert!(!between.grip_firm && !between.grip_loose);
+        let dropped = TactileEvents::detect(&TactileState::default(), &t);
+        assert!(dropped.contact_lost && !dropped.grip_loose && dropped.collision.is_none());
+    }
+
+    #[test]
+    fn collision_sense_follows_the_torque_change() {
+        let t = EventThresholds::default();
+        let mut state = held(15.0);
+        state.torque_rate_nm_per_s = 0.8;
+        let ccw = TactileEvents::detect(&state, &t).collision.map(|c| c.sense);
+        assert_eq!(ccw, Some(TurnSense::Ccw));
+        state.torque_rate_nm_per_s = -0.8;
+        let cw = TactileEvents::detect(&state, &t).collision.map(|c| c.sense);
+        assert_eq!(cw, Some(TurnSense::Cw));
+        state.torque_rate_nm_per_s = 0.0;
+        state.torque_nm = -0.01;
+        state.normal_force_rate_n_per_s = 200.0;
+        let by_force = TactileEvents::detect(&state, &t).collision.map(|c| c.sense);
+        assert_eq!(by_force, Some(TurnSense::Cw));
+        state.normal_force_rate_n_per_s = 20.0;
+        assert!(TactileEvents::detect(&state, &t).collision.is_none());
+    }
+
+    #[test]
+    fn tension_needs_shear_along_the_cable() {
+        let t = EventThresholds::default();
+        let mut state = held(15.0);
+        state.contact_angle_rad = 0.5;
+        state.shear_rate_n_per_s = 8.0;
+        state.shear_n = Vector2::new(0.5f64.cos(), 0.5f64.sin()) * 2.0;
+        assert!(TactileEvents::detect(&state, &t).tension_rising);
+        // Across the cable: no tension.
+        state.shear_n = Vector2::new(-(0.5f64.sin()), 0.5f64.cos()) * 2.0;
+        assert!(!TactileEvents::detect(&state, &t).tension_rising);
+    }
+}

@@ -271,3 +271,14 @@ fn releasing_the_cable_is_contact_lost() {
     let lost_at = lost_at.expect("contact lost never reported after the release");
     assert!(lost_at < 0.5 + 0.1, "contact lost only at {lost_at} s");
 }
+
+#[test]
+fn estimator_serves_as_the_rigs_shared_tactile_state_source() {
+    fn shared<T: Send + Sync + 'static>() {}
+    shared::<TactileEstimator<dyn cablebt_hw::TactileSensor>>();
+    let sensor: std::sync::Arc<dyn cablebt_hw::TactileSensor> = BenchSensor::new(23, 0.0);
+    let estimator = TactileEstimator::new(sensor, calibration()).expect("estimator");
+    let touch: std::sync::Arc<dyn TactileStateSource> = std::sync::Arc::new(estimator);
+    let err = touch.tactile_state(0.0).expect_err("no frame yet");
+    assert_eq!(err.kind(), ErrorKind::StaleData);
+}
