@@ -52,9 +52,11 @@
 //! `y = (row - 119.5) * 0.0625 mm` in P: the origin is the image centre.
 //!
 //! # Cost
-//! A frame is one copy of the precomputed background, the imprint's bounding box,
-//! 63 marker stamps and one pass of table noise: tens of microseconds in a release
-//! build (`cargo bench -p cablebt-tactile`, group `gelsight_render`).
+//! A frame is one copy of the precomputed background, the imprint's rows (its
+//! colour change is linear along a row), 63 precomputed marker stamps (integer
+//! arithmetic at 1/8-pixel phases) and one pass of table noise: a median of
+//! 0.12 ms of CPU time in a release build (`cargo bench -p cablebt-tactile
+//! --bench pipeline`, `gelsight_render_cpu`).
 
 use std::collections::VecDeque;
 use std::sync::Arc;
