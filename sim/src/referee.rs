@@ -1070,7 +1070,7 @@ mod tests {
             .judge_operation(
                 &pivot_goal(WrapDirection::Ccw, 90.0),
                 &before,
-                &[wrapped.clone()],
+                std::slice::from_ref(&wrapped),
             )
             .unwrap();
         assert!(ccw_90.success, "{ccw_90:?}");
@@ -1079,7 +1079,7 @@ mod tests {
             .judge_operation(
                 &pivot_goal(WrapDirection::Ccw, 120.0),
                 &before,
-                &[wrapped.clone()],
+                std::slice::from_ref(&wrapped),
             )
             .unwrap();
         assert!(!ccw_120.success, "a 90 degree wrap passed a 120 degree ask");
@@ -1397,7 +1397,7 @@ mod tests {
                     fixture_id: "p1".into(),
                 },
                 &f.goal,
-                &[f.goal.clone()],
+                std::slice::from_ref(&f.goal),
             )
             .unwrap_err();
         assert!(matches!(err, RefereeError::UnknownFixture { .. }));
