@@ -48,15 +48,21 @@ pub struct CableLoad {
 const ELEMENTS: usize = 9;
 
 impl CableLoad {
-    /// The pad contact: nine equal elements along the cable.
+    /// The pad contact: nine equal elements along the part of the cable that
+    /// lies on the pad (as the physics reports only what touches the pad),
+    /// carrying the normal force and shear evenly and the torque as tractions
+    /// across the cable growing linearly from the elements' centroid.
     pub fn pad_contact(&self) -> PadContact {
         let axis = Vector2::new(self.angle_rad.cos(), self.angle_rad.sin());
         // Counter-clockwise on screen at +axis is toward (axis.y, -axis.x).
         let ccw = Vector2::new(axis.y, -axis.x);
+        let half = self.length_m / 2.0;
+        let (from, to) = clip_to_pad(&self.center_m, &axis, -half, half);
         let offsets: Vec<f64> = (0..ELEMENTS)
-            .map(|i| (i as f64 / (ELEMENTS - 1) as f64 - 0.5) * self.length_m)
+            .map(|i| from + (to - from) * i as f64 / (ELEMENTS - 1) as f64)
             .collect();
-        let sum_s2: f64 = offsets.iter().map(|s| s * s).sum();
+        let mean = offsets.iter().sum::<f64>() / ELEMENTS as f64;
+        let sum_s2: f64 = offsets.iter().map(|s| (s - mean).powi(2)).sum();
         let n = ELEMENTS as f64;
         PadContact {
             points: offsets
@@ -66,7 +72,7 @@ impl CableLoad {
                     normal_force_n: self.normal_force_n / n,
                     traction_n: self.shear_n / n
                         + if sum_s2 > 0.0 {
-                            ccw * (self.torque_nm * s / sum_s2)
+                            ccw * (self.torque_nm * (s - mean) / sum_s2)
                         } else {
                             Vector2::zeros()
                         },
@@ -119,12 +125,31 @@ impl CableLoad {
     }
 }
 
+/// The part `[from, to]` of the line `center + axis * s` (s in `[s0, s1]`)
+/// that lies on the pad.
+fn clip_to_pad(center: &Vector2<f64>, axis: &Vector2<f64>, s0: f64, s1: f64) -> (f64, f64) {
+    let half = Vector2::new(
+        f64::from(spec::WIDTH_PX) * spec::M_PER_PX / 2.0,
+        f64::from(spec::HEIGHT_PX) * spec::M_PER_PX / 2.0,
+    );
+    let (mut from, mut to) = (s0, s1);
+    for (c, d, h) in [(center.x, axis.x, half.x), (center.y, axis.y, half.y)] {
+        if d.abs() > 1e-12 {
+            let (a, b) = ((-h - c) / d, (h - c) / d);
+            from = from.max(a.min(b));
+            to = to.min(a.max(b));
+        }
+    }
+    if from > to { (0.0, 0.0) } else { (from, to) }
+}
+
 /// Loaded frames the simulated calibration fits.
 const CALIBRATION_LOADS: usize = 160;
 /// Frames averaged into the reference.
 const REFERENCE_FRAMES: usize = 16;
-/// Length of the bench's cable indenter, m.
-const INDENTER_LENGTH_M: f64 = 0.006;
+/// Lengths of cable the bench's indenter loads, m: from a short press to a
+/// cable across the whole pad.
+const INDENTER_LENGTHS_M: std::ops::Range<f64> = 0.002..0.018;
 
 /// A reference frame from a sensor's frames without contact: their mean.
 pub fn reference_from(gelsight: &mut GelSight, frames: usize) -> Result<RgbImage, TactileError> {
@@ -152,7 +177,8 @@ pub fn calibrate_simulated(seed: u64) -> Result<Calibration, TactileError> {
         RgbImage::new(spec::WIDTH_PX, spec::HEIGHT_PX, rgb)
     };
     for _ in 0..CALIBRATION_LOADS {
-        let load = CableLoad::random(&mut rng, 2.0, INDENTER_LENGTH_M);
+        let length_m = rng.random_range(INDENTER_LENGTHS_M);
+        let load = CableLoad::random(&mut rng, 2.0, length_m);
         for step in [1.0 / 3.0, 2.0 / 3.0] {
             samples.push(CalibrationSample {
                 frame: frame(&mut gelsight, &load.scaled(step).pad_contact())?,

@@ -45,7 +45,7 @@ impl Default for EventThresholds {
             tension_rate_n_per_s: 5.0,
             tension_min_n: 0.5,
             tension_max_angle_rad: 30f64.to_radians(),
-            collision_torque_rate_nm_per_s: 0.5,
+            collision_torque_rate_nm_per_s: 0.25,
             collision_force_rate_n_per_s: 150.0,
         }
     }

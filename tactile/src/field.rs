@@ -33,11 +33,14 @@ impl Default for FieldParams {
 pub struct FieldFit {
     /// Spreading amplitude: peak radial displacement, m (grows with normal force).
     pub spread_m: f64,
-    /// Uniform shift right at the contact, m, in P (follows the shear).
+    /// Uniform shift under the load, m, in P (follows the shear).
     pub shift_m: Vector2<f64>,
-    /// Spiral amplitude: shift at the contact's rms radius, m, positive
-    /// counter-clockwise on screen (follows the torque).
+    /// Spiral amplitude, m: the shift a unit torque's tractions make, times
+    /// the torque (follows it, positive counter-clockwise on screen).
     pub twist_m: f64,
+    /// Half the length of cable the load was found on, m (0: the contact
+    /// ellipse itself).
+    pub load_half_length_m: f64,
     /// Root-mean-square residual of the fit, m.
     pub residual_rms_m: f64,
     /// Markers the fit used.
@@ -47,15 +50,52 @@ pub struct FieldFit {
 /// Sample points over the contact ellipse, as fractions of its semi-axes.
 const SAMPLES_ALONG: [f64; 5] = [-0.8, -0.4, 0.0, 0.4, 0.8];
 const SAMPLES_ACROSS: [f64; 3] = [-0.5, 0.0, 0.5];
+/// Half-lengths of cable a load may be carried on, m.
+const LINE_HALF_LENGTHS_M: [f64; 12] = [
+    0.0005, 0.001, 0.0015, 0.002, 0.003, 0.004, 0.005, 0.006, 0.007, 0.008, 0.009, 0.010,
+];
+/// Samples along a line load.
+const LINE_SAMPLES: usize = 9;
 
-/// Smallest radius used to normalise the spiral pattern, m.
-const MIN_TWIST_RADIUS_M: f64 = 0.0005;
+/// Smallest sum of squared sample radii normalising the spiral, m^2.
+const MIN_TWIST_R2_M2: f64 = 1e-8;
+
+/// Half the pad's extent, m (x, y).
+fn pad_half_extent_m() -> Vector2<f64> {
+    use cablebt_core::spec::tactile as spec;
+    Vector2::new(
+        f64::from(spec::WIDTH_PX) * spec::M_PER_PX / 2.0,
+        f64::from(spec::HEIGHT_PX) * spec::M_PER_PX / 2.0,
+    )
+}
+
+/// How far from `center` along `direction` the pad's edge lies, m.
+fn distance_to_edge_m(center: &Vector2<f64>, direction: &Vector2<f64>) -> f64 {
+    let half = pad_half_extent_m();
+    let mut t = f64::INFINITY;
+    for (c, d, h) in [
+        (center.x, direction.x, half.x),
+        (center.y, direction.y, half.y),
+    ] {
+        if d.abs() > 1e-12 {
+            let edge = if d > 0.0 { h } else { -h };
+            t = t.min((edge - c) / d);
+        }
+    }
+    t.max(0.0)
+}
 
 /// Fits the displacement field `displacement_m` of markers at rest at `rest_m`
-/// (both in P, m) to the patterns a load on `contact` makes: a spreading and a
-/// spiral about the contact, and a shift. Each pattern is the mean over points
-/// spread over the contact ellipse of a point-load kernel (the contact is a
-/// distributed load, not a point). `None` with fewer than six markers.
+/// (both in P, m) to the patterns a load on `contact` makes: a spreading, a
+/// shift and a spiral about the contact centre. Each pattern is the mean over
+/// sample points of the load of a point-load kernel (the load is distributed).
+/// Where the load lies is chosen by the smallest residual among the contact
+/// ellipse and straight pieces of cable centred on it along its major axis
+/// (0.5 to 10 mm a side, cut where the nearer end meets the pad's edge): a
+/// cable held across the pad drags the gel over more than its imprint, a short
+/// one over less. The spiral is normalised so its amplitude
+/// is the torque times the shift gain, whatever the length. `None` with fewer
+/// than six markers.
 pub fn fit_field(
     rest_m: &[Vector2<f64>],
     displacement_m: &[Vector2<f64>],
@@ -68,46 +108,81 @@ pub fn fit_field(
     let (sin, cos) = contact.angle_rad.sin_cos();
     let along = Vector2::new(cos, sin);
     let across = Vector2::new(-sin, cos);
-    let mut samples = [Vector2::zeros(); SAMPLES_ALONG.len() * SAMPLES_ACROSS.len()];
-    let mut k = 0;
+    let mut samples = Vec::with_capacity(SAMPLES_ALONG.len() * SAMPLES_ACROSS.len());
     for s in SAMPLES_ALONG {
         for t in SAMPLES_ACROSS {
-            samples[k] = contact.center_m
-                + along * (s * contact.semi_major_m)
-                + across * (t * contact.semi_minor_m);
-            k += 1;
+            samples.push(
+                contact.center_m
+                    + along * (s * contact.semi_major_m)
+                    + across * (t * contact.semi_minor_m),
+            );
         }
     }
-    let twist_radius = (samples
-        .iter()
-        .map(|p| (p - contact.center_m).norm_squared())
-        .sum::<f64>()
-        / samples.len() as f64)
-        .sqrt()
-        .max(MIN_TWIST_RADIUS_M);
+    let mut best = fit_on(rest_m, displacement_m, &contact.center_m, &samples, params)?;
+    // Centred on the contact (the load's centroid), cut where the nearer end
+    // meets the pad's edge.
+    let reach = distance_to_edge_m(&contact.center_m, &along)
+        .min(distance_to_edge_m(&contact.center_m, &-along));
+    let mut last_half = 0.0;
+    for half_length in LINE_HALF_LENGTHS_M {
+        let half = half_length.min(reach);
+        if half <= last_half {
+            continue;
+        }
+        last_half = half;
+        samples.clear();
+        for i in 0..LINE_SAMPLES {
+            let f = i as f64 / (LINE_SAMPLES - 1) as f64;
+            samples.push(contact.center_m + along * (half * (2.0 * f - 1.0)));
+        }
+        if let Some(mut fit) = fit_on(rest_m, displacement_m, &contact.center_m, &samples, params) {
+            if fit.residual_rms_m < best.residual_rms_m {
+                fit.load_half_length_m = half;
+                best = fit;
+            }
+        }
+    }
+    Some(best)
+}
+
+/// The least-squares amplitudes of the three patterns of a load at `samples`.
+fn fit_on(
+    rest_m: &[Vector2<f64>],
+    displacement_m: &[Vector2<f64>],
+    center_m: &Vector2<f64>,
+    samples: &[Vector2<f64>],
+    params: &FieldParams,
+) -> Option<FieldFit> {
     let cn = params.spread_length_m;
     let cs = params.shift_length_m;
     let n = samples.len() as f64;
+    // A unit torque as tractions turning about the centre, growing with the
+    // radius: traction_k = perp(r_k) / sum r^2 (its moment is 1).
+    let sum_r2 = samples
+        .iter()
+        .map(|p| (p - center_m).norm_squared())
+        .sum::<f64>()
+        .max(MIN_TWIST_R2_M2);
     let mut ata = Matrix4::<f64>::zeros();
     let mut atb = Vector4::<f64>::zeros();
     let mut btb = 0.0;
     for (m, u) in rest_m.iter().zip(displacement_m) {
         let (mut spread, mut shift, mut twist) = (Vector2::zeros(), 0.0, Vector2::zeros());
-        for p in &samples {
+        for p in samples {
             let d = m - p;
             let d2 = d.norm_squared();
             spread += d * (2.0 * cn / (d2 + cn * cn));
             let g = cs / (d2 + cs * cs).sqrt();
             shift += g;
-            let r = p - contact.center_m;
+            let r = p - center_m;
             // Counter-clockwise on screen (y down): (r_y, -r_x).
-            twist += Vector2::new(r.y, -r.x) * (g / twist_radius);
+            twist += Vector2::new(r.y, -r.x) * g;
         }
         let columns = [
             spread / n,
             Vector2::new(shift / n, 0.0),
             Vector2::new(0.0, shift / n),
-            twist / n,
+            twist / sum_r2,
         ];
         for a in 0..4 {
             atb[a] += columns[a].dot(u);
@@ -125,6 +200,7 @@ pub fn fit_field(
         spread_m: x[0],
         shift_m: Vector2::new(x[1], x[2]),
         twist_m: x[3],
+        load_half_length_m: 0.0,
         residual_rms_m: (residual2 / rest_m.len() as f64).sqrt(),
         markers: rest_m.len(),
     })
