@@ -135,11 +135,11 @@ pub fn fit_field(
             let f = i as f64 / (LINE_SAMPLES - 1) as f64;
             samples.push(contact.center_m + along * (half * (2.0 * f - 1.0)));
         }
-        if let Some(mut fit) = fit_on(rest_m, displacement_m, &contact.center_m, &samples, params) {
-            if fit.residual_rms_m < best.residual_rms_m {
-                fit.load_half_length_m = half;
-                best = fit;
-            }
+        if let Some(mut fit) = fit_on(rest_m, displacement_m, &contact.center_m, &samples, params)
+            && fit.residual_rms_m < best.residual_rms_m
+        {
+            fit.load_half_length_m = half;
+            best = fit;
         }
     }
     Some(best)
