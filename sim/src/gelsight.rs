@@ -55,8 +55,9 @@
 //! A frame is one copy of the precomputed background, the imprint's rows (its
 //! colour change is linear along a row), 63 precomputed marker stamps (integer
 //! arithmetic at 1/8-pixel phases) and one pass of table noise: a median of
-//! 0.12 ms of CPU time in a release build (`cargo bench -p cablebt-tactile
-//! --bench pipeline`, `gelsight_render_cpu`).
+//! 0.09 ms of CPU time in a release build on an idle core, 0.12 ms on a busy
+//! machine (`cargo bench -p cablebt-tactile --bench pipeline`,
+//! `gelsight_render_cpu`).
 
 use std::collections::VecDeque;
 use std::sync::Arc;
