@@ -514,9 +514,16 @@ fn bench_sim(
     );
     let report = cablebt_sim::bench::real_time_factor(&task, seed, sim_seconds, runs.max(1));
     println!(
-        "real-time factor {:.1} (median wall {:.2} s of {:?}); {} steps of {} s x {} substeps, \
-         {} segments, {} tactile frames, {} camera captures, mean asleep {:.0} %",
+        "real-time factor {:.1} ({}), {:.1} by the wall clock (median wall {:.2} s of {:?}); \
+         {} steps of {} s x {} substeps, {} segments, {} tactile frames, {} camera captures, \
+         mean asleep {:.0} %",
         report.real_time_factor,
+        if report.factor_from_cpu_time {
+            "thread CPU time"
+        } else {
+            "wall clock"
+        },
+        report.wall_real_time_factor,
         report.median_wall_s,
         report.wall_s,
         report.steps,
