@@ -77,6 +77,14 @@ impl Streamer {
         Ok(())
     }
 
+    /// [`Streamer::settle`] with the tolerance and timeout from the leaf's
+    /// `tolerance_m` and `settle_timeout_s` ports.
+    fn settle_from_ports(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let tolerance_m: f64 = ctx.input("tolerance_m")?;
+        let settle_timeout_s: f64 = ctx.input("settle_timeout_s")?;
+        self.settle(ctx, tolerance_m, settle_timeout_s)
+    }
+
     /// After the end is streamed: Success once the measured TCP is within
     /// `tolerance_m` of it, Failure after `settle_timeout_s` without.
     fn settle(
@@ -240,9 +248,7 @@ impl Leaf for MoveLine {
         if streaming || p < 1.0 {
             return Ok(NodeStatus::Running);
         }
-        let tol: f64 = ctx.input("tolerance_m")?;
-        let settle: f64 = ctx.input("settle_timeout_s")?;
-        let out = r.s.settle(ctx, tol, settle);
+        let out = r.s.settle_from_ports(ctx);
         if !matches!(out, Ok(NodeStatus::Running)) {
             self.run = None;
         }
@@ -317,9 +323,7 @@ impl Leaf for MoveArc {
         if streaming || p < 1.0 {
             return Ok(NodeStatus::Running);
         }
-        let tol: f64 = ctx.input("tolerance_m")?;
-        let settle: f64 = ctx.input("settle_timeout_s")?;
-        let out = r.s.settle(ctx, tol, settle);
+        let out = r.s.settle_from_ports(ctx);
         if !matches!(out, Ok(NodeStatus::Running)) {
             self.run = None;
         }
