@@ -823,39 +823,9 @@ pub fn capture(scenario: &Scenario, scene: &CameraScene, rng: &mut rand_pcg::Pcg
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::snapshot::CableParams;
+    use crate::goal::tests::nominal_scenario;
     use cablebt_core::{Fixture, Pose2D, Task, WrapDirection};
     use rand::SeedableRng;
-
-    pub(crate) fn scenario_of(task: Task) -> Scenario {
-        let fixtures = task
-            .route
-            .iter()
-            .map(|f| PlacedFixture {
-                id: f.id.clone(),
-                kind: f.kind.unwrap_or(FixtureType::Pivot),
-                nominal_pose: f.pose,
-                actual_pose: f.pose,
-                wrap: f.wrap,
-            })
-            .collect();
-        Scenario {
-            task,
-            seed: 0,
-            fixtures,
-            cable: CableParams {
-                bending_stiffness_nm2: 5e-4,
-                torsional_stiffness_nm2: 3.75e-4,
-                friction_board: 0.4,
-                friction_fixture: 0.3,
-                friction_finger: 1.0,
-            },
-            board_from_camera_true: cablebt_core::frames::board_from_camera_nominal(),
-            board_from_camera_calibrated: cablebt_core::frames::board_from_camera_nominal(),
-            initial_centreline_in_board_m: Vec::new(),
-            gripper_force_error: 0.0,
-        }
-    }
 
     fn fixture(id: &str, kind: FixtureType, x: f64, y: f64, yaw: f64) -> Fixture {
         Fixture {
@@ -867,7 +837,7 @@ mod tests {
     }
 
     fn small_scenario() -> Scenario {
-        scenario_of(Task {
+        nominal_scenario(Task {
             board_id: "t".into(),
             route: vec![
                 fixture("s", FixtureType::Start, 0.05, 0.2, 0.0),
