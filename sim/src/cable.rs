@@ -164,12 +164,26 @@ impl Plug {
     }
 }
 
-/// `q` turned by the small world rotation vector `dtheta` (first order, renormalised).
+/// `q` turned by the small world rotation vector `dtheta` (first order,
+/// renormalised).
+///
+/// The renormalisation is one Newton step of `1 / sqrt(|q|^2)` about 1: for
+/// `|q|^2 = 1 + e` it leaves an error of order `e^2` (`e = |dtheta|^2 / 4`,
+/// mostly below 1e-6 for the corrections of a substep) without a square root or
+/// a division on the solver's critical path. Turns with `e` above 1e-3 (a
+/// rigid body's first contact) normalise exactly. Every substep ends with an
+/// exact normalisation ([`Cable::update_velocities`]).
 #[inline]
 pub fn rotate_by(q: &UnitQuaternion<f64>, dtheta: &Vector3<f64>) -> UnitQuaternion<f64> {
     let qq = q.quaternion();
     let w = nalgebra::Quaternion::from_parts(0.0, *dtheta);
-    UnitQuaternion::new_normalize(qq + (w * qq) * 0.5)
+    let r = qq + (w * qq) * 0.5;
+    let n2 = r.norm_squared();
+    if (n2 - 1.0).abs() > 1e-3 {
+        // A large turn (a rigid body's first contact): exactly.
+        return UnitQuaternion::new_normalize(r);
+    }
+    UnitQuaternion::new_unchecked(r * (0.5 * (3.0 - n2)))
 }
 
 /// The third material axis d3 (the tangent) of frame `q`: the rotation's last column.
@@ -304,6 +318,12 @@ pub struct Cable {
     pub end_inv_mass: f64,
     /// Inverse (isotropic) rotational inertia of a segment, 1/(kg m^2).
     pub seg_inv_inertia: f64,
+    /// Per node, for the substep: whether its mobility is plain (free or fixed,
+    /// not sliding in a plane, not the plug's node), so that `node_w`
+    /// is its inverse mass along every direction.
+    node_plain: Vec<bool>,
+    /// Per node: the inverse mass a constraint meets where `node_plain` (0 when fixed).
+    node_w: Vec<f64>,
     stretch_scratch: StretchScratch,
 }
 
@@ -385,7 +405,7 @@ impl Cable {
         } else {
             None
         };
-        Cable {
+        let mut cable = Cable {
             params,
             x_prev: x.clone(),
             v: vec![Vector3::zeros(); n_nodes],
@@ -407,8 +427,12 @@ impl Cable {
             node_inv_mass: 1.0 / seg_mass,
             end_inv_mass: 2.0 / seg_mass,
             seg_inv_inertia: 1.0 / seg_inertia,
+            node_plain: Vec::new(),
+            node_w: Vec::new(),
             stretch_scratch: StretchScratch::default(),
-        }
+        };
+        cable.refresh_busy();
+        cable
     }
 
     /// Number of segments.
@@ -421,9 +445,27 @@ impl Cable {
         self.x.len()
     }
 
-    /// Recomputes [`Cable::busy`] from the mobilities and held frames.
+    /// Recomputes [`Cable::busy`] and the per-node inverse masses from the
+    /// mobilities, the held frames and the plug's state. Called whenever any of
+    /// them changes (the world does so at the start of every substep that may
+    /// change them).
     pub fn refresh_busy(&mut self) {
         let n = self.x.len();
+        self.node_plain.resize(n, false);
+        self.node_w.resize(n, 0.0);
+        for k in 0..n {
+            let (plain, w) = if self.is_plug_node(k) {
+                (false, 0.0)
+            } else {
+                match self.mobility[k] {
+                    Mobility::Free => (true, self.base_inv_mass(k)),
+                    Mobility::Fixed => (true, 0.0),
+                    Mobility::Plane(_) => (false, 0.0),
+                }
+            };
+            self.node_plain[k] = plain;
+            self.node_w[k] = w;
+        }
         let plug_still = self.plug.as_ref().is_some_and(|p| !p.awake);
         let fixed = |c: &Cable, k: usize| {
             if k + 1 == n && c.plug.is_some() {
@@ -434,6 +476,14 @@ impl Cable {
         };
         for j in 0..self.q.len() {
             self.busy[j] = !(self.q_fixed[j] && fixed(self, j) && fixed(self, j + 1));
+        }
+        // Held nodes outside every busy run keep no velocity of their own (the
+        // substep updates only the runs).
+        for k in 0..n {
+            let near_busy = (k > 0 && self.busy[k - 1]) || (k < self.q.len() && self.busy[k]);
+            if !near_busy && !self.is_plug_node(k) {
+                self.v[k] = Vector3::zeros();
+            }
         }
         self.ranges.clear();
         let mut j = 0;
@@ -477,6 +527,9 @@ impl Cable {
     /// Generalised inverse mass of node `k` along unit `n`.
     #[inline]
     pub fn inv_mass_along(&self, k: usize, n: &Vector3<f64>) -> f64 {
+        if self.node_plain[k] {
+            return self.node_w[k];
+        }
         if self.is_plug_node(k) {
             return match &self.plug {
                 Some(p) => p.inv_mass_at(&self.x[k], n),
@@ -496,6 +549,9 @@ impl Cable {
     /// Node `k`'s inverse mass matrix applied to `v`.
     #[inline]
     fn inv_mass_mul(&self, k: usize, v: &Vector3<f64>) -> Vector3<f64> {
+        if self.node_plain[k] {
+            return v * self.node_w[k];
+        }
         if self.is_plug_node(k) {
             return match &self.plug {
                 Some(p) if p.awake => {
@@ -516,6 +572,15 @@ impl Cable {
     /// fixed node (or a plane node's normal direction) does not take.
     #[inline]
     pub fn apply(&mut self, k: usize, p: &Vector3<f64>) {
+        if self.node_plain[k] {
+            let w = self.node_w[k];
+            if w > 0.0 {
+                self.x[k] += p * w;
+            } else {
+                self.reaction[k] += p;
+            }
+            return;
+        }
         if self.is_plug_node(k) {
             if let Some(plug) = &mut self.plug {
                 if plug.awake {
@@ -619,6 +684,7 @@ impl Cable {
         self.ranges = ranges;
         if let Some(p) = &mut self.plug {
             if p.awake {
+                p.rot = UnitQuaternion::new_normalize(p.rot.into_inner());
                 p.vel = (p.com - p.com_prev) * inv_h;
                 p.omega = angular_velocity(&p.rot_prev, &p.rot, h);
             } else {
@@ -705,24 +771,65 @@ impl Cable {
         }
     }
 
-    /// Projects every shear constraint once (Gauss-Seidel, zero compliance).
+    /// Projects every shear constraint once (Gauss-Seidel, zero compliance):
+    /// the even segments, then the odd ones (neighbours share a node, so each
+    /// half is a set of independent projections).
     pub fn solve_shear(&mut self) {
         let l = self.params.segment_length_m;
         let ranges = std::mem::take(&mut self.ranges);
-        for j in ranges.iter().flat_map(|r| r.clone()) {
-            let wq = self.seg_w(j);
-            let d3 = tangent_of(&self.q[j]);
-            let e = self.x[j + 1] - self.x[j];
-            let cp = e - d3 * e.dot(&d3);
-            let mag = cp.norm();
-            if mag < 1e-13 {
-                continue;
+        // Both nodes inner and free, the frame free: the usual case.
+        let common_inv = 1.0 / (2.0 * self.node_inv_mass + self.seg_inv_inertia * l * l);
+        for parity in 0..2 {
+            for j in ranges
+                .iter()
+                .flat_map(|r| r.clone())
+                .filter(|j| j % 2 == parity)
+            {
+                self.project_shear(j, l, common_inv);
             }
+        }
+        self.ranges = ranges;
+    }
+
+    #[inline]
+    fn project_shear(&mut self, j: usize, l: f64, common_inv: f64) {
+        let wq = self.seg_w(j);
+        let d3 = tangent_of(&self.q[j]);
+        let e = self.x[j + 1] - self.x[j];
+        let cp = e - d3 * e.dot(&d3);
+        let mag2 = cp.norm_squared();
+        if mag2 < 1e-26 {
+            return;
+        }
+        if self.node_plain[j] && self.node_plain[j + 1] {
+            // Inverse masses independent of the direction: p = -cp / wsum, no
+            // normalisation needed.
+            let (wa, wb) = (self.node_w[j], self.node_w[j + 1]);
+            let wsum = wa + wb + wq * l * l;
+            if wsum <= 0.0 {
+                return;
+            }
+            let inv = if wa == self.node_inv_mass && wb == wa && wq > 0.0 {
+                common_inv
+            } else {
+                1.0 / wsum
+            };
+            let p = cp * -inv;
+            self.apply(j + 1, &p);
+            self.apply(j, &(-p));
+            if wq > 0.0 {
+                let dtheta = d3.cross(&cp) * (wq * l * inv);
+                self.q[j] = rotate_by(&self.q[j], &dtheta);
+            }
+            return;
+        }
+        {
+            let mag = mag2.sqrt();
             let u = cp / mag;
             let wsum = self.inv_mass_along(j, &u) + self.inv_mass_along(j + 1, &u) + wq * l * l;
             if wsum <= 0.0 {
                 // Both nodes and the frame held: record the reaction only.
-                continue;
+                return;
             }
             let dl = -mag / wsum;
             let p = u * dl;
@@ -733,7 +840,6 @@ impl Cable {
                 self.q[j] = rotate_by(&self.q[j], &dtheta);
             }
         }
-        self.ranges = ranges;
     }
 
     /// Projects every bend-twist constraint once (Gauss-Seidel), including the
@@ -761,10 +867,13 @@ impl Cable {
         }
         let ranges = std::mem::take(&mut self.ranges);
         let last_pair = n_seg.saturating_sub(1);
-        for j in ranges
-            .iter()
-            .flat_map(|r| r.start.saturating_sub(1)..r.end.min(last_pair))
-        {
+        // Even pairs, then odd ones: pairs of one parity share no frame.
+        for j in (0..2).flat_map(|parity| {
+            ranges
+                .iter()
+                .flat_map(move |r| r.start.saturating_sub(1)..r.end.min(last_pair))
+                .filter(move |j| j % 2 == parity)
+        }) {
             let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
             let wsum = wa + wb;
             if wsum <= 0.0 {

@@ -445,6 +445,11 @@ fn inv_mass_of(cable: &Cable, body: &Body, n: &Vector3<f64>, at: &Vector3<f64>) 
     }
 }
 
+/// Smallest share of a free node's inverse mass a contact point must have for
+/// the contact to be projected: 1 % (a segment contact within a tenth of the
+/// segment from its held end).
+pub const MIN_INV_MASS_SHARE: f64 = 0.01;
+
 /// Projects every contact once, with friction. `fingers_now` / `fingers_prev`
 /// are the finger poses at the end and start of the substep.
 pub fn solve(
@@ -453,6 +458,7 @@ pub fn solve(
     fingers_now: Option<&FingerPoses>,
     fingers_prev: Option<&FingerPoses>,
 ) {
+    let min_w = MIN_INV_MASS_SHARE * cable.node_inv_mass;
     for c in contacts.iter_mut() {
         let (point, normal, point_prev) = match c.other {
             Other::Static(_) => (c.point_other, c.normal_other, c.point_other),
@@ -468,7 +474,11 @@ pub fn solve(
         };
         let (p_now, p_prev, w) = body_point(cable, &c.body, &normal);
         let gap = normal.dot(&(p_now - point));
-        if gap >= 0.0 || w <= 0.0 {
+        // A point the cable cannot move along the normal, or hardly (a segment's
+        // contact next to its held end, a sliding node pushed almost along the
+        // pinch's normal): the holder takes it. Projecting it would move the
+        // free end by the gap divided by its small share.
+        if gap >= 0.0 || w <= min_w {
             continue;
         }
         let dl = -gap / w;

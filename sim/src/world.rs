@@ -51,6 +51,10 @@ pub const SLEEP_AFTER_STEPS: u32 = 100;
 pub const WAKE_FRICTION_NODES: usize = 30;
 /// Force on a sleeping run's end tolerated beyond its friction, N.
 pub const WAKE_FORCE_TOLERANCE_N: f64 = 0.01;
+/// Steps a sleeping run's end waits, after it first meets awake cable, before
+/// it takes the force on it as its reference: the neighbours settle first
+/// against the newly held node (only their speed can wake it meanwhile).
+pub const WAKE_REFERENCE_STEPS: u32 = 20;
 /// An awake node next to a sleeping one wakes it when faster than this, m/s.
 pub const WAKE_SPEED_M_PER_S: f64 = 2e-3;
 /// Distance within which the fingers or the plug wake a node, m.
@@ -190,6 +194,10 @@ struct Sleep {
     asleep: Vec<bool>,
     calm: Vec<u32>,
     supported: Vec<bool>,
+    /// Per sleeping run end next to awake cable: the steps it has been one, and
+    /// the force the awake cable exerted on it [`WAKE_REFERENCE_STEPS`] steps
+    /// after it became one (the equilibrium it sleeps in).
+    reference_force: Vec<(u32, Option<Vector3<f64>>)>,
     plug_calm: u32,
     plug_supported: bool,
 }
@@ -315,6 +323,7 @@ impl World {
                 force: vec![Vector3::zeros(); n],
                 calm: vec![0; n],
                 supported: vec![false; n],
+                reference_force: vec![(0, None); n],
                 ..Sleep::default()
             },
             pad_contact: PadContact::default(),
@@ -628,7 +637,7 @@ impl World {
         // 5. Sleep, wrench, pad contact.
         self.mark_support(&contacts);
         if self.config.sleeping {
-            self.fall_asleep(&tcp1);
+            self.fall_asleep();
         }
         self.contacts = contacts;
         self.sum_wrench_and_pad(&tcp1, &fingers1, substeps as f64 * h * h);
@@ -710,16 +719,23 @@ impl World {
     }
 
     /// Wakes a sleeping run's end node when the awake cable next to it moves
-    /// faster than [`WAKE_SPEED_M_PER_S`], lifts it by more than twice its
-    /// weight, or pulls or pushes it along the board harder than the static
+    /// faster than [`WAKE_SPEED_M_PER_S`], or when the force the awake cable
+    /// exerts on it has changed, since it settled, by more than the static
     /// friction of the whole run (at most [`WAKE_FRICTION_NODES`] nodes) plus
-    /// [`WAKE_FORCE_TOLERANCE_N`] (the resting cable's own balanced stress).
+    /// [`WAKE_FORCE_TOLERANCE_N`], or its upward part by more than the node's
+    /// weight (it is being peeled off).
+    ///
+    /// The change, not the force itself: a run falls asleep in equilibrium, and
+    /// the elastic stress a resting cable keeps (a bend held by friction further
+    /// along, a span between supports, a plug's weight) is balanced by the
+    /// sleeping side, which exerts no force the awake side could measure.
     fn wake_by_force(&mut self, gravity: &Vector3<f64>) {
         let g = gravity.norm();
         let up = if g > 0.0 { -gravity / g } else { Vector3::z() };
         let weight = g / self.cable.node_inv_mass;
         let mu = self.friction.board.min(self.friction.fixture);
         let n = self.cable.nodes();
+        let mut is_end = vec![false; n];
         let mut k = 0;
         while k < n {
             if !self.sleep.asleep[k] {
@@ -733,12 +749,23 @@ impl World {
             let b = k - 1;
             let held = (b - a + 1).min(WAKE_FRICTION_NODES) as f64;
             for (e, outside) in [(a, a.checked_sub(1)), (b, Some(b + 1).filter(|o| *o < n))] {
-                let r = self.sleep.force[e];
-                let lift = r.dot(&up);
-                let horizontal = (r - up * lift).norm();
-                let moving = outside.is_some_and(|o| self.cable.v[o].norm() > WAKE_SPEED_M_PER_S);
-                let lifted = lift > 2.0 * weight;
-                let pushed = horizontal > mu * weight * held + WAKE_FORCE_TOLERANCE_N;
+                let Some(o) = outside else { continue };
+                is_end[e] = true;
+                let f = self.sleep.force[e];
+                let moving = self.cable.v[o].norm() > WAKE_SPEED_M_PER_S;
+                let (steps, reference) = &mut self.sleep.reference_force[e];
+                *steps = steps.saturating_add(1);
+                let change = match reference {
+                    Some(reference) => f - *reference,
+                    None => {
+                        if *steps >= WAKE_REFERENCE_STEPS {
+                            *reference = Some(f);
+                        }
+                        Vector3::zeros()
+                    }
+                };
+                let lifted = change.dot(&up) > weight;
+                let pushed = change.norm() > mu * weight * held + WAKE_FORCE_TOLERANCE_N;
                 if moving || lifted || pushed {
                     if self.sleep.asleep[e] {
                         self.sleep.wakes[if lifted {
@@ -751,6 +778,11 @@ impl World {
                     }
                     self.wake(e);
                 }
+            }
+        }
+        for (reference, end) in self.sleep.reference_force.iter_mut().zip(&is_end) {
+            if !end {
+                *reference = (0, None);
             }
         }
         let mut forces = std::mem::take(&mut self.sleep.force);
@@ -829,9 +861,7 @@ impl World {
     }
 
     fn mark_support(&mut self, contacts: &[Contact]) {
-        for s in self.sleep.supported.iter_mut() {
-            *s = false;
-        }
+        self.sleep.supported.fill(false);
         self.sleep.plug_supported = false;
         for c in contacts {
             if c.impulse_normal <= 0.0 || !matches!(c.other, Other::Static(_)) {
@@ -852,38 +882,84 @@ impl World {
         }
     }
 
-    fn fall_asleep(&mut self, _tcp: &Isometry3<f64>) {
+    /// Whether node `k` is held by something other than the cable (the clamp,
+    /// the grip, a holder): it never sleeps and bounds the islands.
+    fn anchored(&self, k: usize) -> bool {
+        (k == 0 && self.cable.clamp_frame.is_some())
+            || self.grip.member[k]
+            || self.holders.iter().any(|h| h.node == k)
+    }
+
+    /// Counts each node's calm steps (slower than [`SLEEP_SPEED_M_PER_S`]) and
+    /// puts to sleep, after [`SLEEP_AFTER_STEPS`] calm steps:
+    /// - a node that rests on a static shape, on its own (friction holds it);
+    /// - a whole island, every node between two anchors or sleeping runs (and
+    ///   the plug if the island reaches it), when all of it is calm: it is in
+    ///   equilibrium however it is carried (a span between two supports, a
+    ///   stretch held up by its own stiffness, a hanging plug), as rigid-body
+    ///   engines put islands to sleep.
+    fn fall_asleep(&mut self) {
         let n = self.cable.nodes();
         for k in 0..n {
-            if self.sleep.asleep[k] || self.cable.is_plug_node(k) || self.grip.member[k] {
+            if self.sleep.asleep[k] || self.cable.is_plug_node(k) || self.anchored(k) {
                 continue;
             }
-            if k == 0 && self.cable.clamp_frame.is_some() {
-                continue;
-            }
-            let calm = self.cable.v[k].norm() < SLEEP_SPEED_M_PER_S && self.sleep.supported[k];
-            if calm {
+            if self.cable.v[k].norm() < SLEEP_SPEED_M_PER_S {
                 self.sleep.calm[k] = self.sleep.calm[k].saturating_add(1);
             } else {
                 self.sleep.calm[k] = 0;
             }
-            if self.sleep.calm[k] >= SLEEP_AFTER_STEPS && !self.holders.iter().any(|h| h.node == k)
-            {
+            if self.sleep.calm[k] >= SLEEP_AFTER_STEPS && self.sleep.supported[k] {
                 self.sleep.asleep[k] = true;
                 self.cable.v[k] = Vector3::zeros();
             }
         }
+        let mut plug_calm = false;
         if let Some(p) = &mut self.cable.plug
             && p.awake
         {
-            let calm = p.vel.norm() < SLEEP_SPEED_M_PER_S
-                && p.omega.norm() < 0.01
-                && self.sleep.plug_supported;
+            let calm = p.vel.norm() < SLEEP_SPEED_M_PER_S && p.omega.norm() < 0.01;
             self.sleep.plug_calm = if calm { self.sleep.plug_calm + 1 } else { 0 };
-            if self.sleep.plug_calm >= SLEEP_AFTER_STEPS {
+            plug_calm = self.sleep.plug_calm >= SLEEP_AFTER_STEPS;
+            if plug_calm && self.sleep.plug_supported {
                 p.awake = false;
                 p.vel = Vector3::zeros();
                 p.omega = Vector3::zeros();
+            }
+        }
+        // Islands.
+        let plug_still = self.cable.plug.as_ref().is_none_or(|p| !p.awake);
+        let mut k = 0;
+        while k < n {
+            if self.sleep.asleep[k] || self.anchored(k) {
+                k += 1;
+                continue;
+            }
+            let a = k;
+            while k < n && !self.sleep.asleep[k] && !self.anchored(k) {
+                k += 1;
+            }
+            let calm = (a..k).all(|i| {
+                if self.cable.is_plug_node(i) {
+                    plug_still || plug_calm
+                } else {
+                    self.sleep.calm[i] >= SLEEP_AFTER_STEPS
+                }
+            });
+            if !calm {
+                continue;
+            }
+            for i in a..k {
+                if self.cable.is_plug_node(i) {
+                    if let Some(p) = &mut self.cable.plug {
+                        p.awake = false;
+                        p.vel = Vector3::zeros();
+                        p.omega = Vector3::zeros();
+                    }
+                } else {
+                    self.sleep.asleep[i] = true;
+                    self.cable.v[i] = Vector3::zeros();
+                }
             }
         }
     }
