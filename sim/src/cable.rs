@@ -171,19 +171,25 @@ impl Plug {
 /// `|q|^2 = 1 + e` it leaves an error of order `e^2` (`e = |dtheta|^2 / 4`,
 /// mostly below 1e-6 for the corrections of a substep) without a square root or
 /// a division on the solver's critical path. Turns with `e` above 1e-3 (a
-/// rigid body's first contact) normalise exactly. Every substep ends with an
-/// exact normalisation ([`Cable::update_velocities`]).
+/// rigid body's first contact) normalise exactly. Every substep ends with one
+/// more renormalisation ([`Cable::update_velocities`]), which leaves the frames
+/// unit to rounding.
 #[inline]
 pub fn rotate_by(q: &UnitQuaternion<f64>, dtheta: &Vector3<f64>) -> UnitQuaternion<f64> {
     let qq = q.quaternion();
     let w = nalgebra::Quaternion::from_parts(0.0, *dtheta);
-    let r = qq + (w * qq) * 0.5;
-    let n2 = r.norm_squared();
+    renormalised(qq + (w * qq) * 0.5)
+}
+
+/// `q` scaled to unit length: by one Newton step of `1 / sqrt(|q|^2)` when
+/// `|q|^2` is within 1e-3 of 1 (error of order `(|q|^2 - 1)^2`), exactly otherwise.
+#[inline]
+pub fn renormalised(q: nalgebra::Quaternion<f64>) -> UnitQuaternion<f64> {
+    let n2 = q.norm_squared();
     if (n2 - 1.0).abs() > 1e-3 {
-        // A large turn (a rigid body's first contact): exactly.
-        return UnitQuaternion::new_normalize(r);
+        return UnitQuaternion::new_normalize(q);
     }
-    UnitQuaternion::new_unchecked(r * (0.5 * (3.0 - n2)))
+    UnitQuaternion::new_unchecked(q * (0.5 * (3.0 - n2)))
 }
 
 /// The third material axis d3 (the tangent) of frame `q`: the rotation's last column.
@@ -204,8 +210,18 @@ pub fn angular_velocity(
     to: &UnitQuaternion<f64>,
     h: f64,
 ) -> Vector3<f64> {
+    angular_velocity_with(from, to, 2.0 / h)
+}
+
+/// [`angular_velocity`] given `2 / h`.
+#[inline]
+fn angular_velocity_with(
+    from: &UnitQuaternion<f64>,
+    to: &UnitQuaternion<f64>,
+    two_over_h: f64,
+) -> Vector3<f64> {
     let d = to * from.inverse();
-    let v = d.imag() * (2.0 / h);
+    let v = d.imag() * two_over_h;
     if d.w < 0.0 { -v } else { v }
 }
 
@@ -525,11 +541,16 @@ impl Cable {
     }
 
     /// Generalised inverse mass of node `k` along unit `n`.
-    #[inline]
+    #[inline(always)]
     pub fn inv_mass_along(&self, k: usize, n: &Vector3<f64>) -> f64 {
         if self.node_plain[k] {
             return self.node_w[k];
         }
+        self.inv_mass_along_special(k, n)
+    }
+
+    #[inline(never)]
+    fn inv_mass_along_special(&self, k: usize, n: &Vector3<f64>) -> f64 {
         if self.is_plug_node(k) {
             return match &self.plug {
                 Some(p) => p.inv_mass_at(&self.x[k], n),
@@ -547,11 +568,16 @@ impl Cable {
     }
 
     /// Node `k`'s inverse mass matrix applied to `v`.
-    #[inline]
+    #[inline(always)]
     fn inv_mass_mul(&self, k: usize, v: &Vector3<f64>) -> Vector3<f64> {
         if self.node_plain[k] {
             return v * self.node_w[k];
         }
+        self.inv_mass_mul_special(k, v)
+    }
+
+    #[inline(never)]
+    fn inv_mass_mul_special(&self, k: usize, v: &Vector3<f64>) -> Vector3<f64> {
         if self.is_plug_node(k) {
             return match &self.plug {
                 Some(p) if p.awake => {
@@ -570,7 +596,7 @@ impl Cable {
 
     /// Applies the positional impulse `p` (kg m) to node `k`, recording what a
     /// fixed node (or a plane node's normal direction) does not take.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&mut self, k: usize, p: &Vector3<f64>) {
         if self.node_plain[k] {
             let w = self.node_w[k];
@@ -581,6 +607,12 @@ impl Cable {
             }
             return;
         }
+        self.apply_special(k, p);
+    }
+
+    /// [`Cable::apply`] for the plug's node and nodes sliding in a plane.
+    #[inline(never)]
+    fn apply_special(&mut self, k: usize, p: &Vector3<f64>) {
         if self.is_plug_node(k) {
             if let Some(plug) = &mut self.plug {
                 if plug.awake {
@@ -617,30 +649,43 @@ impl Cable {
         self.q_prev.copy_from_slice(&self.q);
         self.reaction.fill(Vector3::zeros());
         let ranges = std::mem::take(&mut self.ranges);
-        for k in ranges.iter().flat_map(|r| r.start..=r.end) {
-            if self.is_plug_node(k) {
-                continue;
-            }
-            match self.mobility[k] {
-                Mobility::Fixed => self.v[k] = Vector3::zeros(),
-                Mobility::Free => {
-                    self.v[k] = (self.v[k] + gravity * h) * keep;
-                    self.x[k] += self.v[k] * h;
+        let dv = gravity * h;
+        for r in &ranges {
+            for k in r.start..=r.end {
+                if self.node_plain[k] {
+                    if self.node_w[k] > 0.0 {
+                        let v = (self.v[k] + dv) * keep;
+                        self.v[k] = v;
+                        self.x[k] += v * h;
+                    } else {
+                        self.v[k] = Vector3::zeros();
+                    }
+                    continue;
                 }
-                Mobility::Plane(m) => {
-                    let v = (self.v[k] + gravity * h) * keep;
-                    self.v[k] = v - m * v.dot(&m);
-                    self.x[k] += self.v[k] * h;
+                if self.is_plug_node(k) {
+                    continue;
+                }
+                match self.mobility[k] {
+                    Mobility::Fixed => self.v[k] = Vector3::zeros(),
+                    Mobility::Free => {
+                        self.v[k] = (self.v[k] + dv) * keep;
+                        self.x[k] += self.v[k] * h;
+                    }
+                    Mobility::Plane(m) => {
+                        let v = (self.v[k] + dv) * keep;
+                        self.v[k] = v - m * v.dot(&m);
+                        self.x[k] += self.v[k] * h;
+                    }
                 }
             }
-        }
-        for j in ranges.iter().flat_map(|r| r.clone()) {
-            if self.q_fixed[j] {
-                self.omega[j] = Vector3::zeros();
-                continue;
+            for j in r.clone() {
+                if self.q_fixed[j] {
+                    self.omega[j] = Vector3::zeros();
+                    continue;
+                }
+                self.omega[j] *= keep;
+                self.q[j] = rotate_by(&self.q[j], &(self.omega[j] * h));
             }
-            self.omega[j] *= keep;
-            self.q[j] = rotate_by(&self.q[j], &(self.omega[j] * h));
         }
         self.ranges = ranges;
         if let Some(p) = &mut self.plug {
@@ -667,19 +712,33 @@ impl Cable {
     pub fn update_velocities(&mut self, h: f64) {
         let inv_h = 1.0 / h;
         let ranges = std::mem::take(&mut self.ranges);
-        for k in ranges.iter().flat_map(|r| r.start..=r.end) {
-            self.v[k] = match self.mobility[k] {
-                Mobility::Fixed => Vector3::zeros(),
-                _ => (self.x[k] - self.x_prev[k]) * inv_h,
-            };
-        }
-        for j in ranges.iter().flat_map(|r| r.clone()) {
-            self.omega[j] = if self.q_fixed[j] {
-                Vector3::zeros()
-            } else {
-                self.q[j] = UnitQuaternion::new_normalize(self.q[j].into_inner());
-                angular_velocity(&self.q_prev[j], &self.q[j], h)
-            };
+        for r in &ranges {
+            let nodes = r.start..r.end + 1;
+            let x = &self.x[nodes.clone()];
+            let x_prev = &self.x_prev[nodes.clone()];
+            let mobility = &self.mobility[nodes.clone()];
+            for (v, ((x, x_prev), mobility)) in self.v[nodes]
+                .iter_mut()
+                .zip(x.iter().zip(x_prev).zip(mobility))
+            {
+                *v = match mobility {
+                    Mobility::Fixed => Vector3::zeros(),
+                    _ => (x - x_prev) * inv_h,
+                };
+            }
+            let q_prev = &self.q_prev[r.clone()];
+            let q_fixed = &self.q_fixed[r.clone()];
+            for (omega, ((q, q_prev), fixed)) in self.omega[r.clone()]
+                .iter_mut()
+                .zip(self.q[r.clone()].iter_mut().zip(q_prev).zip(q_fixed))
+            {
+                *omega = if *fixed {
+                    Vector3::zeros()
+                } else {
+                    *q = renormalised(q.into_inner());
+                    angular_velocity_with(q_prev, q, 2.0 * inv_h)
+                };
+            }
         }
         self.ranges = ranges;
         if let Some(p) = &mut self.plug {
@@ -724,42 +783,81 @@ impl Cable {
         }
         let c_bend = beta * self.params.bending_stiffness_nm2 / l;
         let c_twist = beta * self.params.torsional_stiffness_nm2 / l;
-        let n_seg = self.q.len();
-        let w_of = |c: &Cable, k: usize| match c.mobility[k] {
-            Mobility::Free if !c.is_plug_node(k) => c.base_inv_mass(k),
-            _ => 0.0,
-        };
-        let pairs: Vec<usize> = self.busy_pairs().collect();
-        let _ = n_seg;
-        for j in pairs {
-            let (w0, w1, w2) = (w_of(self, j), w_of(self, j + 1), w_of(self, j + 2));
-            let wsum = (w0 + 4.0 * w1 + w2) / (l * l);
-            if wsum > 0.0 {
-                let ea = (self.x[j + 1] - self.x[j]) / l;
-                let eb = (self.x[j + 2] - self.x[j + 1]) / l;
-                let wa = ea.cross(&(self.v[j + 1] - self.v[j])) / l;
-                let wb = eb.cross(&(self.v[j + 2] - self.v[j + 1])) / l;
-                let dw = wb - wa;
-                let torque_impulse = dw * (-c_bend * h / (1.0 + c_bend * h * wsum));
-                let ua = torque_impulse.cross(&ea) / l;
-                let ub = torque_impulse.cross(&eb) / l;
-                self.v[j] += ua * w0;
-                self.v[j + 1] -= (ua + ub) * w1;
-                self.v[j + 2] += ub * w2;
+        let inv_l = 1.0 / l;
+        let inv_l2 = inv_l * inv_l;
+        // Impulses move free nodes that are not the plug's (`w_of`).
+        let seg_inv_inertia = self.seg_inv_inertia;
+        // Three free inner nodes and two free frames: the usual case, its
+        // factors computed once.
+        let inner = self.node_inv_mass;
+        let bend_common = -c_bend * h / (1.0 + c_bend * h * 6.0 * inner * inv_l2);
+        let q_common = 2.0 * self.seg_inv_inertia;
+        let twist_common = c_twist * h / (1.0 + c_twist * h * q_common);
+        let turn_common = c_bend * h / (1.0 + c_bend * h * q_common);
+        let ranges = std::mem::take(&mut self.ranges);
+        let last_pair = self.q.len().saturating_sub(1);
+        for r in &ranges {
+            let pairs = r.start.saturating_sub(1)..r.end.min(last_pair);
+            if pairs.is_empty() {
+                continue;
             }
-            let (qa, qb) = (self.seg_w(j), self.seg_w(j + 1));
-            let qsum = qa + qb;
-            if qsum > 0.0 {
-                let d3 = self.q[j] * Vector3::z();
-                let dw = self.omega[j + 1] - self.omega[j];
-                let spin = d3 * dw.dot(&d3);
-                let turn = dw - spin;
-                let impulse = spin * (c_twist * h / (1.0 + c_twist * h * qsum))
-                    + turn * (c_bend * h / (1.0 + c_bend * h * qsum));
-                self.omega[j] += impulse * qa;
-                self.omega[j + 1] -= impulse * qb;
+            // Pair i joins segments p + i and p + i + 1 over nodes p + i ..= p + i + 2.
+            let p = pairs.start;
+            let count = pairs.len();
+            let x = &self.x[p..p + count + 2];
+            let v = &mut self.v[p..p + count + 2];
+            let plain = &self.node_plain[p..p + count + 2];
+            let node_w = &self.node_w[p..p + count + 2];
+            let q = &self.q[p..p + count + 1];
+            let q_fixed = &self.q_fixed[p..p + count + 1];
+            let omega = &mut self.omega[p..p + count + 1];
+            let w_of = |i: usize| if plain[i] { node_w[i] } else { 0.0 };
+            let seg_w = |i: usize| if q_fixed[i] { 0.0 } else { seg_inv_inertia };
+            // Three colours: pairs i and i + 3 share no node and no frame.
+            for colour in 0..3 {
+                for i in (colour..count).step_by(3) {
+                    let (w0, w1, w2) = (w_of(i), w_of(i + 1), w_of(i + 2));
+                    let wsum = (w0 + 4.0 * w1 + w2) * inv_l2;
+                    if wsum > 0.0 {
+                        let factor = if w0 == inner && w1 == inner && w2 == inner {
+                            bend_common
+                        } else {
+                            -c_bend * h / (1.0 + c_bend * h * wsum)
+                        };
+                        let ea = (x[i + 1] - x[i]) * inv_l;
+                        let eb = (x[i + 2] - x[i + 1]) * inv_l;
+                        let wa = ea.cross(&(v[i + 1] - v[i]));
+                        let wb = eb.cross(&(v[i + 2] - v[i + 1]));
+                        let torque_impulse = (wb - wa) * (factor * inv_l);
+                        let ua = torque_impulse.cross(&ea) * inv_l;
+                        let ub = torque_impulse.cross(&eb) * inv_l;
+                        v[i] += ua * w0;
+                        v[i + 1] -= (ua + ub) * w1;
+                        v[i + 2] += ub * w2;
+                    }
+                    let (qa, qb) = (seg_w(i), seg_w(i + 1));
+                    let qsum = qa + qb;
+                    if qsum > 0.0 {
+                        let (twist, turn_f) = if qsum == q_common {
+                            (twist_common, turn_common)
+                        } else {
+                            (
+                                c_twist * h / (1.0 + c_twist * h * qsum),
+                                c_bend * h / (1.0 + c_bend * h * qsum),
+                            )
+                        };
+                        let d3 = tangent_of(&q[i]);
+                        let dw = omega[i + 1] - omega[i];
+                        let spin = d3 * dw.dot(&d3);
+                        let turn = dw - spin;
+                        let impulse = spin * twist + turn * turn_f;
+                        omega[i] += impulse * qa;
+                        omega[i + 1] -= impulse * qb;
+                    }
+                }
             }
         }
+        self.ranges = ranges;
     }
 
     #[inline]
@@ -771,21 +869,18 @@ impl Cable {
         }
     }
 
-    /// Projects every shear constraint once (Gauss-Seidel, zero compliance):
-    /// the even segments, then the odd ones (neighbours share a node, so each
-    /// half is a set of independent projections).
+    /// Projects every shear constraint once (Gauss-Seidel, zero compliance).
     pub fn solve_shear(&mut self) {
         let l = self.params.segment_length_m;
         let ranges = std::mem::take(&mut self.ranges);
         // Both nodes inner and free, the frame free: the usual case.
         let common_inv = 1.0 / (2.0 * self.node_inv_mass + self.seg_inv_inertia * l * l);
-        for parity in 0..2 {
-            for j in ranges
-                .iter()
-                .flat_map(|r| r.clone())
-                .filter(|j| j % 2 == parity)
-            {
-                self.project_shear(j, l, common_inv);
+        for r in &ranges {
+            // Even segments, then odd ones: segments of one colour share no node.
+            for colour in 0..2 {
+                for j in (r.start + colour..r.end).step_by(2) {
+                    self.project_shear(j, l, common_inv);
+                }
             }
         }
         self.ranges = ranges;
@@ -867,30 +962,38 @@ impl Cable {
         }
         let ranges = std::mem::take(&mut self.ranges);
         let last_pair = n_seg.saturating_sub(1);
-        // Even pairs, then odd ones: pairs of one parity share no frame.
-        for j in (0..2).flat_map(|parity| {
-            ranges
-                .iter()
-                .flat_map(move |r| r.start.saturating_sub(1)..r.end.min(last_pair))
-                .filter(move |j| j % 2 == parity)
-        }) {
-            let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
-            let wsum = wa + wb;
-            if wsum <= 0.0 {
-                continue;
-            }
-            let c = darboux(&self.q[j], &self.q[j + 1]) - self.rest_darboux[j];
-            let dl = if wsum == common_w {
-                -c.component_mul(&common_inv)
-            } else {
-                bend_multiplier(&c, &alpha, h2, wsum)
-            };
-            let dl_world = self.q[j] * dl;
-            if wa > 0.0 {
-                self.q[j] = rotate_by(&self.q[j], &(-dl_world * wa));
-            }
-            if wb > 0.0 {
-                self.q[j + 1] = rotate_by(&self.q[j + 1], &(dl_world * wb));
+        for r in &ranges {
+            let pairs = r.start.saturating_sub(1)..r.end.min(last_pair);
+            // Even pairs, then odd ones: pairs of one colour share no frame, so
+            // their projections do not wait on each other.
+            for colour in 0..2 {
+                for j in (pairs.start + colour..pairs.end).step_by(2) {
+                    let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
+                    let wsum = wa + wb;
+                    if wsum <= 0.0 {
+                        continue;
+                    }
+                    let (qa, qb) = (self.q[j], self.q[j + 1]);
+                    // r = qa^-1 qb; the Darboux vector is 2 Im(r), sign-fixed.
+                    let rel = qa.quaternion().conjugate() * qb.quaternion();
+                    let sign = if rel.w < 0.0 { -2.0 } else { 2.0 };
+                    let c = rel.imag() * sign - self.rest_darboux[j];
+                    let dl = if wsum == common_w {
+                        -c.component_mul(&common_inv)
+                    } else {
+                        bend_multiplier(&c, &alpha, h2, wsum)
+                    };
+                    // The turn `qa dl` (dl in frame a) in world terms, applied
+                    // as quaternion increments: qa += -wa/2 qa dl and
+                    // qb += wb/2 qa dl r, which is (qa dl qa^-1) qb.
+                    let u = qa.quaternion() * nalgebra::Quaternion::from_imag(dl);
+                    if wa > 0.0 {
+                        self.q[j] = renormalised(qa.into_inner() + u * (-0.5 * wa));
+                    }
+                    if wb > 0.0 {
+                        self.q[j + 1] = renormalised(qb.into_inner() + (u * rel) * (0.5 * wb));
+                    }
+                }
             }
         }
         self.ranges = ranges;
@@ -945,19 +1048,27 @@ impl Cable {
         s.active.resize(n_seg, false);
         let ranges = std::mem::take(&mut self.ranges);
         for r in &ranges {
-            for j in r.clone() {
-                let e = self.x[j + 1] - self.x[j];
+            if r.is_empty() {
+                continue;
+            }
+            let unit = |c: &Cable, j: usize| {
+                let e = c.x[j + 1] - c.x[j];
                 let len = e.norm();
-                s.n[j] = if len > 1e-13 {
+                let n = if len > 1e-13 {
                     e / len
                 } else {
-                    tangent_of(&self.q[j])
+                    tangent_of(&c.q[j])
                 };
-                s.c[j] = len - l;
-            }
-            // Forward elimination.
+                (n, len - l)
+            };
+            (s.n[r.start], s.c[r.start]) = unit(self, r.start);
+            // Forward elimination, each segment's direction computed one ahead
+            // (off the elimination's chain of dependences).
             let mut prev_active = false;
             for j in r.clone() {
+                if j + 1 < r.end {
+                    (s.n[j + 1], s.c[j + 1]) = unit(self, j + 1);
+                }
                 let nj = s.n[j];
                 let wa_n = self.inv_mass_mul(j, &nj);
                 let wb_n = self.inv_mass_mul(j + 1, &nj);
@@ -974,9 +1085,10 @@ impl Cable {
                 diag += alpha_t;
                 let mut rhs = -s.c[j];
                 if j > r.start && prev_active {
-                    // Coupling with j - 1 through node j.
+                    // Coupling with j - 1 through node j (`diag` holds the
+                    // reciprocal of the eliminated pivot).
                     let lower = -s.n[j - 1].dot(&wa_n);
-                    let m = lower / s.diag[j - 1];
+                    let m = lower * s.diag[j - 1];
                     diag -= m * s.upper[j - 1];
                     rhs -= m * s.rhs[j - 1];
                 }
@@ -985,39 +1097,40 @@ impl Cable {
                 } else {
                     0.0
                 };
-                s.diag[j] = diag;
+                s.diag[j] = 1.0 / diag;
                 s.upper[j] = upper;
                 s.rhs[j] = rhs;
                 prev_active = true;
             }
-            // Back substitution: rhs becomes the multiplier.
+            // Back substitution (rhs becomes the multiplier), and as soon as
+            // both multipliers beside node j + 1 are known, its impulse
+            // n[j] dl[j] - n[j+1] dl[j+1].
             for j in r.clone().rev() {
-                if !s.active[j] {
-                    s.rhs[j] = 0.0;
-                    continue;
-                }
-                let next = if j + 1 < r.end && s.active[j + 1] {
-                    s.upper[j] * s.rhs[j + 1]
+                if s.active[j] {
+                    let next = if j + 1 < r.end && s.active[j + 1] {
+                        s.upper[j] * s.rhs[j + 1]
+                    } else {
+                        0.0
+                    };
+                    s.rhs[j] = (s.rhs[j] - next) * s.diag[j];
                 } else {
-                    0.0
-                };
-                s.rhs[j] = (s.rhs[j] - next) / s.diag[j];
+                    s.rhs[j] = 0.0;
+                }
+                let after = j + 1 < r.end && s.active[j + 1];
+                if s.active[j] || after {
+                    let mut p = Vector3::zeros();
+                    if s.active[j] {
+                        p += s.n[j] * s.rhs[j];
+                    }
+                    if after {
+                        p -= s.n[j + 1] * s.rhs[j + 1];
+                    }
+                    self.apply(j + 1, &p);
+                }
             }
-            // Apply: node k gets n[k-1] dl[k-1] - n[k] dl[k].
-            for k in r.start..=r.end {
-                let before = k > r.start && s.active[k - 1];
-                let after = k < r.end && s.active[k];
-                if !before && !after {
-                    continue;
-                }
-                let mut p = Vector3::zeros();
-                if before {
-                    p += s.n[k - 1] * s.rhs[k - 1];
-                }
-                if after {
-                    p -= s.n[k] * s.rhs[k];
-                }
-                self.apply(k, &p);
+            if s.active[r.start] {
+                let p = -s.n[r.start] * s.rhs[r.start];
+                self.apply(r.start, &p);
             }
         }
         self.ranges = ranges;
