@@ -493,12 +493,17 @@ impl Cable {
         for j in 0..self.q.len() {
             self.busy[j] = !(self.q_fixed[j] && fixed(self, j) && fixed(self, j + 1));
         }
-        // Held nodes outside every busy run keep no velocity of their own (the
-        // substep updates only the runs).
+        // Held nodes outside every busy run keep no velocity of their own, and
+        // their start-of-substep state is where they are (the substep updates
+        // only the runs; owners that move held nodes call `owner_moves`).
         for k in 0..n {
             let near_busy = (k > 0 && self.busy[k - 1]) || (k < self.q.len() && self.busy[k]);
-            if !near_busy && !self.is_plug_node(k) {
-                self.v[k] = Vector3::zeros();
+            if !near_busy {
+                if !self.is_plug_node(k) {
+                    self.v[k] = Vector3::zeros();
+                }
+                self.x_prev[k] = self.x[k];
+                self.reaction[k] = Vector3::zeros();
             }
         }
         self.ranges.clear();
@@ -640,15 +645,31 @@ impl Cable {
         }
     }
 
+    /// A held node outside the busy runs that its owner is about to move this
+    /// substep (the grip, a holder): its start-of-substep state is taken now.
+    /// Call before [`Cable::predict`].
+    pub fn owner_moves(&mut self, k: usize) {
+        self.x_prev[k] = self.x[k];
+        self.reaction[k] = Vector3::zeros();
+    }
+
     /// Predicts positions and orientations for a substep of `h` seconds under
-    /// `gravity`; fixed nodes stay (their owner moves them).
+    /// `gravity`; fixed nodes stay (their owner moves them). Only the busy runs
+    /// take part: their start-of-substep state is stored and their reactions
+    /// cleared.
     pub fn predict(&mut self, h: f64, gravity: &Vector3<f64>, damping_per_s: f64) {
         let keep = 1.0 / (1.0 + damping_per_s * h);
         let n = self.x.len();
-        self.x_prev.copy_from_slice(&self.x);
-        self.q_prev.copy_from_slice(&self.q);
-        self.reaction.fill(Vector3::zeros());
         let ranges = std::mem::take(&mut self.ranges);
+        for r in &ranges {
+            let nodes = r.start..r.end + 1;
+            self.x_prev[nodes.clone()].copy_from_slice(&self.x[nodes.clone()]);
+            self.reaction[nodes].fill(Vector3::zeros());
+            self.q_prev[r.clone()].copy_from_slice(&self.q[r.clone()]);
+        }
+        if self.plug.is_some() {
+            self.reaction[n - 1] = Vector3::zeros();
+        }
         let dv = gravity * h;
         for r in &ranges {
             for k in r.start..=r.end {
@@ -717,13 +738,18 @@ impl Cable {
             let x = &self.x[nodes.clone()];
             let x_prev = &self.x_prev[nodes.clone()];
             let mobility = &self.mobility[nodes.clone()];
-            for (v, ((x, x_prev), mobility)) in self.v[nodes]
-                .iter_mut()
-                .zip(x.iter().zip(x_prev).zip(mobility))
-            {
-                *v = match mobility {
-                    Mobility::Fixed => Vector3::zeros(),
-                    _ => (x - x_prev) * inv_h,
+            let plain = &self.node_plain[nodes.clone()];
+            let node_w = &self.node_w[nodes.clone()];
+            for (i, v) in self.v[nodes].iter_mut().enumerate() {
+                let held = if plain[i] {
+                    node_w[i] <= 0.0
+                } else {
+                    matches!(mobility[i], Mobility::Fixed)
+                };
+                *v = if held {
+                    Vector3::zeros()
+                } else {
+                    (x[i] - x_prev[i]) * inv_h
                 };
             }
             let q_prev = &self.q_prev[r.clone()];
@@ -818,7 +844,31 @@ impl Cable {
                 for i in (colour..count).step_by(3) {
                     let (w0, w1, w2) = (w_of(i), w_of(i + 1), w_of(i + 2));
                     let wsum = (w0 + 4.0 * w1 + w2) * inv_l2;
-                    if wsum > 0.0 {
+                    if w0 == inner && w1 == inner && w2 == inner {
+                        // Three free inner nodes: on scalars.
+                        let k = bend_common * inv_l2 * inv_l2 * inner;
+                        let (xa, xb, xc) = (&x[i], &x[i + 1], &x[i + 2]);
+                        let (ax, ay, az) = (xb.x - xa.x, xb.y - xa.y, xb.z - xa.z);
+                        let (bx, by, bz) = (xc.x - xb.x, xc.y - xb.y, xc.z - xb.z);
+                        let (va, vb, vc) = (v[i], v[i + 1], v[i + 2]);
+                        let (dax, day, daz) = (vb.x - va.x, vb.y - va.y, vb.z - va.z);
+                        let (dbx, dby, dbz) = (vc.x - vb.x, vc.y - vb.y, vc.z - vb.z);
+                        // Torque impulse / k = b x dvb - a x dva.
+                        let tx = (by * dbz - bz * dby) - (ay * daz - az * day);
+                        let ty = (bz * dbx - bx * dbz) - (az * dax - ax * daz);
+                        let tz = (bx * dby - by * dbx) - (ax * day - ay * dax);
+                        // Node impulses (t x a, t x b) times k.
+                        let uax = (ty * az - tz * ay) * k;
+                        let uay = (tz * ax - tx * az) * k;
+                        let uaz = (tx * ay - ty * ax) * k;
+                        let ubx = (ty * bz - tz * by) * k;
+                        let uby = (tz * bx - tx * bz) * k;
+                        let ubz = (tx * by - ty * bx) * k;
+                        v[i] = Vector3::new(va.x + uax, va.y + uay, va.z + uaz);
+                        v[i + 1] =
+                            Vector3::new(vb.x - uax - ubx, vb.y - uay - uby, vb.z - uaz - ubz);
+                        v[i + 2] = Vector3::new(vc.x + ubx, vc.y + uby, vc.z + ubz);
+                    } else if wsum > 0.0 {
                         let factor = if w0 == inner && w1 == inner && w2 == inner {
                             bend_common
                         } else {
@@ -875,11 +925,58 @@ impl Cable {
         let ranges = std::mem::take(&mut self.ranges);
         // Both nodes inner and free, the frame free: the usual case.
         let common_inv = 1.0 / (2.0 * self.node_inv_mass + self.seg_inv_inertia * l * l);
+        let inner = self.node_inv_mass;
+        let seg_inv_inertia = self.seg_inv_inertia;
         for r in &ranges {
-            // Even segments, then odd ones: segments of one colour share no node.
+            let nodes = r.start..r.end + 1;
+            if !self.node_plain[nodes.clone()].iter().all(|plain| *plain) {
+                // Even segments, then odd ones: segments of one colour share no node.
+                for colour in 0..2 {
+                    for j in (r.start + colour..r.end).step_by(2) {
+                        self.project_shear(j, l, common_inv);
+                    }
+                }
+                continue;
+            }
+            // Every node plain: `project_shear`'s first branch, on slices.
+            let x = &mut self.x[nodes.clone()];
+            let reaction = &mut self.reaction[nodes.clone()];
+            let w = &self.node_w[nodes];
+            let q = &mut self.q[r.clone()];
+            let q_fixed = &self.q_fixed[r.clone()];
             for colour in 0..2 {
-                for j in (r.start + colour..r.end).step_by(2) {
-                    self.project_shear(j, l, common_inv);
+                for i in (colour..q.len()).step_by(2) {
+                    let wq = if q_fixed[i] { 0.0 } else { seg_inv_inertia };
+                    let d3 = tangent_of(&q[i]);
+                    let e = x[i + 1] - x[i];
+                    let cp = e - d3 * e.dot(&d3);
+                    if cp.norm_squared() < 1e-26 {
+                        continue;
+                    }
+                    let (wa, wb) = (w[i], w[i + 1]);
+                    let wsum = wa + wb + wq * l * l;
+                    if wsum <= 0.0 {
+                        continue;
+                    }
+                    let inv = if wa == inner && wb == inner && wq > 0.0 {
+                        common_inv
+                    } else {
+                        1.0 / wsum
+                    };
+                    let p = cp * -inv;
+                    if wb > 0.0 {
+                        x[i + 1] += p * wb;
+                    } else {
+                        reaction[i + 1] += p;
+                    }
+                    if wa > 0.0 {
+                        x[i] -= p * wa;
+                    } else {
+                        reaction[i] -= p;
+                    }
+                    if wq > 0.0 {
+                        q[i] = rotate_by(&q[i], &(d3.cross(&cp) * (wq * l * inv)));
+                    }
                 }
             }
         }
@@ -966,18 +1063,39 @@ impl Cable {
             let pairs = r.start.saturating_sub(1)..r.end.min(last_pair);
             // Even pairs, then odd ones: pairs of one colour share no frame, so
             // their projections do not wait on each other.
+            if pairs.is_empty() {
+                continue;
+            }
+            // Pair i joins frames i and i + 1 of these slices.
+            let q = &mut self.q[pairs.start..pairs.end + 1];
+            let q_fixed = &self.q_fixed[pairs.start..pairs.end + 1];
+            let rest = &self.rest_darboux[pairs.clone()];
+            let seg_inv_inertia = self.seg_inv_inertia;
+            let seg_w = |i: usize| if q_fixed[i] { 0.0 } else { seg_inv_inertia };
             for colour in 0..2 {
-                for j in (pairs.start + colour..pairs.end).step_by(2) {
-                    let (wa, wb) = (self.seg_w(j), self.seg_w(j + 1));
+                for i in (colour..rest.len()).step_by(2) {
+                    let (wa, wb) = (seg_w(i), seg_w(i + 1));
                     let wsum = wa + wb;
                     if wsum <= 0.0 {
                         continue;
                     }
-                    let (qa, qb) = (self.q[j], self.q[j + 1]);
+                    if wsum == common_w {
+                        let (a, b) = free_pair_projection(
+                            &q[i],
+                            &q[i + 1],
+                            &rest[i],
+                            &common_inv,
+                            seg_inv_inertia,
+                        );
+                        q[i] = a;
+                        q[i + 1] = b;
+                        continue;
+                    }
+                    let (qa, qb) = (q[i], q[i + 1]);
                     // r = qa^-1 qb; the Darboux vector is 2 Im(r), sign-fixed.
                     let rel = qa.quaternion().conjugate() * qb.quaternion();
                     let sign = if rel.w < 0.0 { -2.0 } else { 2.0 };
-                    let c = rel.imag() * sign - self.rest_darboux[j];
+                    let c = rel.imag() * sign - rest[i];
                     let dl = if wsum == common_w {
                         -c.component_mul(&common_inv)
                     } else {
@@ -988,10 +1106,10 @@ impl Cable {
                     // qb += wb/2 qa dl r, which is (qa dl qa^-1) qb.
                     let u = qa.quaternion() * nalgebra::Quaternion::from_imag(dl);
                     if wa > 0.0 {
-                        self.q[j] = renormalised(qa.into_inner() + u * (-0.5 * wa));
+                        q[i] = renormalised(qa.into_inner() + u * (-0.5 * wa));
                     }
                     if wb > 0.0 {
-                        self.q[j + 1] = renormalised(qb.into_inner() + (u * rel) * (0.5 * wb));
+                        q[i + 1] = renormalised(qb.into_inner() + (u * rel) * (0.5 * wb));
                     }
                 }
             }
@@ -1136,6 +1254,47 @@ impl Cable {
         self.ranges = ranges;
         self.stretch_scratch = s;
     }
+}
+
+/// One bend-twist projection of two free frames `a`, `b` (each of inverse
+/// inertia `w`) with the rest Darboux vector `rest` and the per-axis factors
+/// `inv = 1 / (2 w + alpha / h^2)`: the general projection of
+/// [`Cable::solve_bend_twist`] written out on scalars for its most common case.
+#[inline(always)]
+fn free_pair_projection(
+    a: &UnitQuaternion<f64>,
+    b: &UnitQuaternion<f64>,
+    rest: &Vector3<f64>,
+    inv: &Vector3<f64>,
+    w: f64,
+) -> (UnitQuaternion<f64>, UnitQuaternion<f64>) {
+    let (ax, ay, az, aw) = (a.i, a.j, a.k, a.w);
+    let (bx, by, bz, bw) = (b.i, b.j, b.k, b.w);
+    // r = conj(a) b.
+    let rw = aw * bw + ax * bx + ay * by + az * bz;
+    let rx = aw * bx - bw * ax - (ay * bz - az * by);
+    let ry = aw * by - bw * ay - (az * bx - ax * bz);
+    let rz = aw * bz - bw * az - (ax * by - ay * bx);
+    let sign = if rw < 0.0 { -2.0 } else { 2.0 };
+    // The multiplier, in frame a.
+    let dx = -(rx * sign - rest.x) * inv.x;
+    let dy = -(ry * sign - rest.y) * inv.y;
+    let dz = -(rz * sign - rest.z) * inv.z;
+    // u = a (0, d).
+    let uw = -(ax * dx + ay * dy + az * dz);
+    let ux = aw * dx + (ay * dz - az * dy);
+    let uy = aw * dy + (az * dx - ax * dz);
+    let uz = aw * dz + (ax * dy - ay * dx);
+    // v = u r.
+    let vw = uw * rw - (ux * rx + uy * ry + uz * rz);
+    let vx = uw * rx + rw * ux + (uy * rz - uz * ry);
+    let vy = uw * ry + rw * uy + (uz * rx - ux * rz);
+    let vz = uw * rz + rw * uz + (ux * ry - uy * rx);
+    let ka = -0.5 * w;
+    let kb = 0.5 * w;
+    let new_a = nalgebra::Quaternion::new(aw + ka * uw, ax + ka * ux, ay + ka * uy, az + ka * uz);
+    let new_b = nalgebra::Quaternion::new(bw + kb * vw, bx + kb * vx, by + kb * vy, bz + kb * vz);
+    (renormalised(new_a), renormalised(new_b))
 }
 
 #[inline]

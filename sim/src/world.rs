@@ -176,6 +176,8 @@ pub struct Grip {
     pub sliding: bool,
     /// Per node: inside the pinch.
     pub member: Vec<bool>,
+    /// The nodes inside the pinch, in order.
+    pub members: Vec<usize>,
     /// Per node: force it exerts on the fingers (both), averaged over the last step, N, in B.
     pub node_force_n: Vec<Vector3<f64>>,
     accum: Vec<Vector3<f64>>,
@@ -237,6 +239,8 @@ pub struct World {
     pub tcp_wrench_in_board: Wrench,
     /// Largest finger penetration into a rigid body over the last step, m.
     pub finger_penetration_m: f64,
+    /// Whether the grip slid when the mobilities were last assigned.
+    mobility_sliding: bool,
 }
 
 /// Finger box half extents, m.
@@ -329,6 +333,7 @@ impl World {
             pad_contact: PadContact::default(),
             tcp_wrench_in_board: Wrench::default(),
             finger_penetration_m: 0.0,
+            mobility_sliding: false,
             cable,
         }
     }
@@ -401,17 +406,26 @@ impl World {
         between.then_some(2.0 * r)
     }
 
-    fn update_grip_membership(&mut self, tcp: &Isometry3<f64>) {
+    /// Updates which nodes the fingers pinch; returns whether that changed.
+    fn update_grip_membership(&mut self, tcp: &Isometry3<f64>) -> bool {
         let pinching = self.gripper.pinching();
         if !pinching && !self.grip.active {
-            return;
+            return false;
         }
         let h = finger_half_extents();
         let r = self.cable.params.radius_m;
         let inv = tcp.inverse();
+        // The pinch box (T: |x| <= h.x, -2 h.z <= z <= 0, |y| <= 2 r) lies in
+        // this ball: nodes outside it need no transform.
+        let centre = (tcp * Point3::new(0.0, 0.0, -h.z)).coords;
+        let reach2 = h.x * h.x + h.z * h.z + 4.0 * r * r;
         let was_active = self.grip.active;
+        let mut changed = false;
         self.grip.active = false;
         for k in 0..self.cable.nodes() {
+            if !self.grip.member[k] && (self.cable.x[k] - centre).norm_squared() > reach2 {
+                continue;
+            }
             let inside = pinching && !self.cable.is_plug_node(k) && k != 0 && {
                 let t = inv * Point3::from(self.cable.x[k]);
                 t.x.abs() <= h.x && t.z <= 0.0 && t.z >= -2.0 * h.z && t.y.abs() <= 2.0 * r
@@ -425,17 +439,28 @@ impl World {
                     self.wake(k);
                 }
             }
+            changed |= inside != self.grip.member[k];
             self.grip.member[k] = inside;
             self.grip.active |= inside;
         }
+        if changed {
+            let member = &self.grip.member;
+            self.grip.members.clear();
+            self.grip
+                .members
+                .extend((0..member.len()).filter(|&k| member[k]));
+        }
         if !self.grip.active || !was_active {
+            changed |= self.grip.sliding;
             self.grip.sliding = false;
         }
+        changed
     }
 
     fn assign_mobility(&mut self, tcp: &Isometry3<f64>) {
         let n = self.cable.nodes();
         let normal = tcp.rotation * Vector3::y();
+        self.mobility_sliding = self.grip.sliding;
         for k in 0..n {
             self.cable.mobility[k] = if k == 0 && self.cable.clamp_frame.is_some() {
                 Mobility::Fixed
@@ -550,15 +575,36 @@ impl World {
             let fingers_a = finger_poses(&tcp_a, width_a);
             let fingers_b = finger_poses(&tcp_b, width_b);
             // Mobility changes within a step only where the fingers pinch.
-            if s == 0 || self.grip.active || self.gripper.pinching() {
+            if s == 0 {
                 self.update_grip_membership(&tcp_a);
                 self.assign_mobility(&tcp_a);
+            } else if self.grip.active || self.gripper.pinching() {
+                let changed = self.update_grip_membership(&tcp_a);
+                if changed || self.grip.sliding != self.mobility_sliding {
+                    self.assign_mobility(&tcp_a);
+                } else if self.grip.sliding {
+                    // The pinch's plane turns with the fingers.
+                    let normal = tcp_a.rotation * Vector3::y();
+                    for &k in &self.grip.members {
+                        if !self.holders.iter().any(|hd| hd.node == k) {
+                            self.cable.mobility[k] = Mobility::Plane(normal);
+                        }
+                    }
+                }
             }
 
             for (k, f) in &self.external_forces {
                 if *k < self.cable.nodes() {
                     let w = self.cable.base_inv_mass(*k);
                     self.cable.v[*k] += f * (h * w);
+                }
+            }
+            for &k in &self.grip.members {
+                self.cable.owner_moves(k);
+            }
+            for hd in &self.holders {
+                if hd.node < self.cable.nodes() {
+                    self.cable.owner_moves(hd.node);
                 }
             }
             self.cable
@@ -569,10 +615,7 @@ impl World {
             if self.grip.active {
                 let normal = tcp_b.rotation * Vector3::y();
                 let mid = tcp_b.translation.vector;
-                for k in 0..self.cable.nodes() {
-                    if !self.grip.member[k] {
-                        continue;
-                    }
+                for &k in &self.grip.members {
                     if self.grip.sliding {
                         // Keep the pinched nodes on the fingers' mid-plane.
                         let d = normal.dot(&(self.cable.x[k] - mid));
@@ -581,8 +624,11 @@ impl World {
                         self.cable.x[k] = (pad_motion * Point3::from(self.cable.x[k])).coords;
                     }
                 }
-                for j in 0..self.cable.segments() {
-                    if self.cable.q_fixed[j] && self.grip.member[j] && self.grip.member[j + 1] {
+                for &j in &self.grip.members {
+                    if j + 1 < self.cable.nodes()
+                        && self.grip.member[j + 1]
+                        && self.cable.q_fixed[j]
+                    {
                         self.cable.q[j] = pad_motion.rotation * self.cable.q[j];
                     }
                 }
@@ -648,19 +694,17 @@ impl World {
     /// Kinetic friction on sliding pinched nodes: a force `mu_k * 2 F / n` on
     /// each, against the slide, applied before the constraints like any force.
     fn grip_kinetic_friction(&mut self, h: f64) {
-        let count = self.grip.member.iter().filter(|m| **m).count();
+        let count = self.grip.members.len();
         if count == 0 {
             return;
         }
         let mu_k = self.friction.finger * self.friction.kinetic_ratio;
         let per_node = mu_k * 2.0 * self.gripper.actual_force_n() / count as f64;
         let impulse = -self.grip.slide_dir * (per_node * h * h);
-        for k in 0..self.cable.nodes() {
-            if self.grip.member[k] {
-                self.cable.apply(k, &impulse);
-                // The fingers feel the opposite of the friction on the cable.
-                self.grip.accum[k] -= impulse / (h * h);
-            }
+        for &k in &self.grip.members {
+            self.cable.apply(k, &impulse);
+            // The fingers feel the opposite of the friction on the cable.
+            self.grip.accum[k] -= impulse / (h * h);
         }
     }
 
@@ -679,10 +723,7 @@ impl World {
         let mut total = Vector3::zeros();
         let mut slip_velocity = Vector3::zeros();
         let mut count = 0.0;
-        for k in 0..self.cable.nodes() {
-            if !self.grip.member[k] {
-                continue;
-            }
+        for &k in &self.grip.members {
             let m = 1.0 / self.cable.node_inv_mass;
             let f = self.cable.reaction[k] / (h * h)
                 + if self.grip.sliding {
