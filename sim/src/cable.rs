@@ -545,6 +545,14 @@ impl Cable {
         }
     }
 
+    /// Node `k`'s inverse mass for this substep if it is the same along every
+    /// direction and the node is moved directly (free or fixed, not the plug's
+    /// node, not sliding in a plane).
+    #[inline]
+    pub(crate) fn plain_inv_mass(&self, k: usize) -> Option<f64> {
+        self.node_plain[k].then(|| self.node_w[k])
+    }
+
     /// Generalised inverse mass of node `k` along unit `n`.
     #[inline(always)]
     pub fn inv_mass_along(&self, k: usize, n: &Vector3<f64>) -> f64 {
@@ -672,18 +680,26 @@ impl Cable {
         }
         let dv = gravity * h;
         for r in &ranges {
-            for k in r.start..=r.end {
-                if self.node_plain[k] {
-                    if self.node_w[k] > 0.0 {
-                        let v = (self.v[k] + dv) * keep;
-                        self.v[k] = v;
-                        self.x[k] += v * h;
+            let nodes = r.start..r.end + 1;
+            let plain = &self.node_plain[nodes.clone()];
+            let node_w = &self.node_w[nodes.clone()];
+            for (((x, v), plain), w) in self.x[nodes.clone()]
+                .iter_mut()
+                .zip(&mut self.v[nodes.clone()])
+                .zip(plain)
+                .zip(node_w)
+            {
+                if *plain {
+                    if *w > 0.0 {
+                        *v = (*v + dv) * keep;
+                        *x += *v * h;
                     } else {
-                        self.v[k] = Vector3::zeros();
+                        *v = Vector3::zeros();
                     }
-                    continue;
                 }
-                if self.is_plug_node(k) {
+            }
+            for k in nodes {
+                if self.node_plain[k] || self.is_plug_node(k) {
                     continue;
                 }
                 match self.mobility[k] {
@@ -699,13 +715,17 @@ impl Cable {
                     }
                 }
             }
-            for j in r.clone() {
-                if self.q_fixed[j] {
-                    self.omega[j] = Vector3::zeros();
+            for ((q, omega), fixed) in self.q[r.clone()]
+                .iter_mut()
+                .zip(&mut self.omega[r.clone()])
+                .zip(&self.q_fixed[r.clone()])
+            {
+                if *fixed {
+                    *omega = Vector3::zeros();
                     continue;
                 }
-                self.omega[j] *= keep;
-                self.q[j] = rotate_by(&self.q[j], &(self.omega[j] * h));
+                *omega *= keep;
+                *q = rotate_by(q, &(*omega * h));
             }
         }
         self.ranges = ranges;
@@ -925,11 +945,17 @@ impl Cable {
         let ranges = std::mem::take(&mut self.ranges);
         // Both nodes inner and free, the frame free: the usual case.
         let common_inv = 1.0 / (2.0 * self.node_inv_mass + self.seg_inv_inertia * l * l);
-        let inner = self.node_inv_mass;
-        let seg_inv_inertia = self.seg_inv_inertia;
         for r in &ranges {
-            let nodes = r.start..r.end + 1;
-            if !self.node_plain[nodes.clone()].iter().all(|plain| *plain) {
+            // The plug's node (or a held end) may end a run: its segment is
+            // projected on its own after the plain ones.
+            let skip_first = usize::from(!self.node_plain[r.start]);
+            let skip_last = usize::from(!self.node_plain[r.end]);
+            let inner = r.start + skip_first..r.end - skip_last.min(r.len());
+            let inner_plain = !inner.is_empty()
+                && self.node_plain[inner.start..inner.end + 1]
+                    .iter()
+                    .all(|plain| *plain);
+            if !inner_plain {
                 // Even segments, then odd ones: segments of one colour share no node.
                 for colour in 0..2 {
                     for j in (r.start + colour..r.end).step_by(2) {
@@ -938,7 +964,24 @@ impl Cable {
                 }
                 continue;
             }
-            // Every node plain: `project_shear`'s first branch, on slices.
+            self.shear_plain(inner.clone(), l, common_inv);
+            if skip_first == 1 {
+                self.project_shear(r.start, l, common_inv);
+            }
+            if skip_last == 1 && inner.end < r.end {
+                self.project_shear(r.end - 1, l, common_inv);
+            }
+        }
+        self.ranges = ranges;
+    }
+
+    /// [`Cable::project_shear`]'s first branch over the segments `r`, every
+    /// node of which is plain, on slices (even segments, then odd ones).
+    fn shear_plain(&mut self, r: std::ops::Range<usize>, l: f64, common_inv: f64) {
+        let inner = self.node_inv_mass;
+        let seg_inv_inertia = self.seg_inv_inertia;
+        {
+            let nodes = r.start..r.end + 1;
             let x = &mut self.x[nodes.clone()];
             let reaction = &mut self.reaction[nodes.clone()];
             let w = &self.node_w[nodes];
@@ -980,7 +1023,6 @@ impl Cable {
                 }
             }
         }
-        self.ranges = ranges;
     }
 
     #[inline]
@@ -1169,6 +1211,17 @@ impl Cable {
             if r.is_empty() {
                 continue;
             }
+            // Plain nodes, perhaps ending at the plug's node (its inverse mass a
+            // matrix at the attachment).
+            let plug_end = self.is_plug_node(r.end);
+            let body = r.start..r.end + usize::from(!plug_end);
+            if self.node_plain[body].iter().all(|plain| *plain) {
+                let end_w = plug_end.then(|| self.plug_inv_mass_matrix());
+                if let Some(p) = self.solve_stretch_plain(r.clone(), alpha_t, &mut s, end_w) {
+                    self.apply(r.end, &p);
+                }
+                continue;
+            }
             let unit = |c: &Cable, j: usize| {
                 let e = c.x[j + 1] - c.x[j];
                 let len = e.norm();
@@ -1295,6 +1348,128 @@ fn free_pair_projection(
     let new_a = nalgebra::Quaternion::new(aw + ka * uw, ax + ka * ux, ay + ka * uy, az + ka * uz);
     let new_b = nalgebra::Quaternion::new(bw + kb * vw, bx + kb * vx, by + kb * vy, bz + kb * vz);
     (renormalised(new_a), renormalised(new_b))
+}
+
+impl Cable {
+    /// The plug's generalised inverse mass at its attachment, as a matrix
+    /// (zero while it sleeps).
+    fn plug_inv_mass_matrix(&self) -> Matrix3<f64> {
+        match &self.plug {
+            Some(p) if p.awake => {
+                let k = self.x.len() - 1;
+                let r = (self.x[k] - p.com).cross_matrix();
+                Matrix3::identity() * p.inv_mass - r * p.inv_inertia_world() * r
+            }
+            _ => Matrix3::zeros(),
+        }
+    }
+
+    /// [`Cable::solve_stretch`] on the run `r` whose nodes are all plain but
+    /// perhaps the last, whose inverse mass is then `end_w` and whose impulse is
+    /// returned instead of applied: the same elimination, on slices, with each
+    /// other inverse mass a scalar.
+    fn solve_stretch_plain(
+        &mut self,
+        r: std::ops::Range<usize>,
+        alpha_t: f64,
+        s: &mut StretchScratch,
+        end_w: Option<Matrix3<f64>>,
+    ) -> Option<Vector3<f64>> {
+        let l = self.params.segment_length_m;
+        let m = r.len();
+        let nodes = r.start..r.end + 1;
+        let x = &mut self.x[nodes.clone()];
+        let reaction = &mut self.reaction[nodes.clone()];
+        let w = &self.node_w[nodes];
+        let q = &self.q[r.clone()];
+        let n = &mut s.n[r.clone()];
+        let c = &mut s.c[r.clone()];
+        let diag = &mut s.diag[r.clone()];
+        let upper = &mut s.upper[r.clone()];
+        let rhs = &mut s.rhs[r.clone()];
+        let active = &mut s.active[r];
+        let unit = |x: &[Vector3<f64>], i: usize| {
+            let e = x[i + 1] - x[i];
+            let len = e.norm();
+            let n = if len > 1e-13 {
+                e / len
+            } else {
+                tangent_of(&q[i])
+            };
+            (n, len - l)
+        };
+        (n[0], c[0]) = unit(x, 0);
+        let mut prev_active = false;
+        for i in 0..m {
+            if i + 1 < m {
+                (n[i + 1], c[i + 1]) = unit(x, i + 1);
+            }
+            let ni = n[i];
+            let wa_n = ni * w[i];
+            let wb_n = match &end_w {
+                Some(matrix) if i + 1 == m => matrix * ni,
+                _ => ni * w[i + 1],
+            };
+            let mut d = ni.dot(&wa_n) + ni.dot(&wb_n);
+            active[i] = d > 0.0;
+            if !active[i] {
+                diag[i] = 1.0;
+                upper[i] = 0.0;
+                rhs[i] = 0.0;
+                prev_active = false;
+                continue;
+            }
+            d += alpha_t;
+            let mut b = -c[i];
+            if i > 0 && prev_active {
+                let lower = -n[i - 1].dot(&wa_n);
+                let f = lower * diag[i - 1];
+                d -= f * upper[i - 1];
+                b -= f * rhs[i - 1];
+            }
+            upper[i] = if i + 1 < m { -n[i + 1].dot(&wb_n) } else { 0.0 };
+            diag[i] = 1.0 / d;
+            rhs[i] = b;
+            prev_active = true;
+        }
+        let mut end_impulse = None;
+        let mut apply = |k: usize, p: Vector3<f64>| {
+            if k == m && end_w.is_some() {
+                end_impulse = Some(p);
+            } else if w[k] > 0.0 {
+                x[k] += p * w[k];
+            } else {
+                reaction[k] += p;
+            }
+        };
+        for i in (0..m).rev() {
+            if active[i] {
+                let next = if i + 1 < m && active[i + 1] {
+                    upper[i] * rhs[i + 1]
+                } else {
+                    0.0
+                };
+                rhs[i] = (rhs[i] - next) * diag[i];
+            } else {
+                rhs[i] = 0.0;
+            }
+            let after = i + 1 < m && active[i + 1];
+            if active[i] || after {
+                let mut p = Vector3::zeros();
+                if active[i] {
+                    p += n[i] * rhs[i];
+                }
+                if after {
+                    p -= n[i + 1] * rhs[i + 1];
+                }
+                apply(i + 1, p);
+            }
+        }
+        if active[0] {
+            apply(0, -n[0] * rhs[0]);
+        }
+        end_impulse
+    }
 }
 
 #[inline]

@@ -459,7 +459,14 @@ pub fn solve(
     fingers_prev: Option<&FingerPoses>,
 ) {
     let min_w = MIN_INV_MASS_SHARE * cable.node_inv_mass;
+    let r = cable.params.radius_m;
     for c in contacts.iter_mut() {
+        if let (Body::Node(k), Other::Static(_)) = (c.body, c.other)
+            && let Some(w) = cable.plain_inv_mass(k)
+        {
+            solve_node_on_static(cable, c, k, w, min_w, r);
+            continue;
+        }
         let (point, normal, point_prev) = match c.other {
             Other::Static(_) => (c.point_other, c.normal_other, c.point_other),
             Other::Finger(i) => match (fingers_now, fingers_prev) {
@@ -507,6 +514,38 @@ pub fn solve(
         apply_to_body(cable, &c.body, &impulse, &p_after);
         c.impulse_friction += impulse;
     }
+}
+
+/// [`solve`] for a node whose inverse mass is the scalar `w` against a static
+/// shape: the same projection and friction without the general body lookups.
+#[inline]
+fn solve_node_on_static(cable: &mut Cable, c: &mut Contact, k: usize, w: f64, min_w: f64, r: f64) {
+    let normal = c.normal_other;
+    let p_now = cable.x[k] - normal * r;
+    let gap = normal.dot(&(p_now - c.point_other));
+    if gap >= 0.0 || w <= min_w {
+        return;
+    }
+    let dl = -gap / w;
+    cable.x[k] += normal * (dl * w);
+    c.impulse_normal += dl;
+    let p_after = cable.x[k] - normal * r;
+    let rel = p_after - (cable.x_prev[k] - normal * r);
+    let slip = rel - normal * rel.dot(&normal);
+    let s = slip.norm();
+    if s < 1e-15 {
+        return;
+    }
+    let dir = slip / s;
+    let stick = s / w;
+    let f = if stick <= c.mu_static * dl {
+        stick
+    } else {
+        c.mu_kinetic * dl
+    };
+    let impulse = -dir * f;
+    cable.x[k] += impulse * w;
+    c.impulse_friction += impulse;
 }
 
 trait IntoVectors {

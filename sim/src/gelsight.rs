@@ -413,7 +413,7 @@ fn noise_table(rng: &mut Pcg64, sigma: f64) -> Vec<i8> {
 
 fn add_noise(rgb: &mut [u8], noise: &[i8]) {
     for (pixel, noise) in rgb.iter_mut().zip(noise) {
-        *pixel = (i16::from(*pixel) + i16::from(*noise)).clamp(0, 255) as u8;
+        *pixel = pixel.saturating_add_signed(*noise);
     }
 }
 
@@ -605,6 +605,8 @@ const STAMP_PHASES: usize = 8;
 /// the centre's pixel and what fraction (of 256) of the gel's colour is left.
 #[derive(Debug, Clone, Default)]
 struct Stamp {
+    /// Largest |offset| along either axis, px.
+    reach: i32,
     offsets: Vec<(i32, i32)>,
     keep_q8: Vec<u16>,
 }
@@ -625,7 +627,10 @@ impl MarkerStamps {
             for phase_x in 0..STAMP_PHASES {
                 let fx = phase_x as f64 / STAMP_PHASES as f64;
                 let fy = phase_y as f64 / STAMP_PHASES as f64;
-                let mut stamp = Stamp::default();
+                let mut stamp = Stamp {
+                    reach,
+                    ..Stamp::default()
+                };
                 for dy in -reach..=reach {
                     for dx in -reach..=reach {
                         let d =
@@ -658,6 +663,19 @@ impl MarkerStamps {
             return;
         };
         let (ix, iy) = (ix as i64, iy as i64);
+        let reach = i64::from(stamp.reach);
+        if ix >= reach && iy >= reach && ix + reach < WIDTH as i64 && iy + reach < HEIGHT as i64 {
+            // The whole disc is on the image: no per-pixel bounds.
+            let centre = iy as usize * WIDTH + ix as usize;
+            for (&(dx, dy), &keep) in stamp.offsets.iter().zip(&stamp.keep_q8) {
+                let pixel = centre as i64 + i64::from(dy) * WIDTH as i64 + i64::from(dx);
+                let base = pixel as usize * 3;
+                for value in &mut rgb[base..base + 3] {
+                    *value = ((u16::from(*value) * keep + 128) >> 8) as u8;
+                }
+            }
+            return;
+        }
         for (&(dx, dy), &keep) in stamp.offsets.iter().zip(&stamp.keep_q8) {
             let (col, row) = (ix + i64::from(dx), iy + i64::from(dy));
             if col < 0 || row < 0 || col >= WIDTH as i64 || row >= HEIGHT as i64 {
