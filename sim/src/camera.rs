@@ -103,7 +103,7 @@ impl Primitive {
     fn cast_local(&self, ray: &Ray, max_toi: f64) -> Option<f64> {
         match self {
             Self::Cuboid(s) => s.cast_local_ray(ray, max_toi, true),
-            Self::Cylinder(s) => s.cast_local_ray(ray, max_toi, true),
+            Self::Cylinder(s) => cylinder_ray(s, ray).filter(|t| *t <= max_toi),
             Self::Capsule(s) => capsule_ray(s, ray).filter(|t| *t <= max_toi),
             Self::Convex(s) => s.cast_local_ray(ray, max_toi, true),
         }
@@ -157,6 +157,47 @@ fn capsule_ray(capsule: &Capsule, ray: &Ray) -> Option<f64> {
             Some(best.map_or(t, |b| b.min(t)))
         })
         .map(|t| t / scale)
+}
+
+/// First hit of a ray on a cylinder (parry's: axis along y, solid), in units of
+/// the ray's direction, in closed form: 0 from inside, else the nearer of the
+/// side and cap entries (parry's cast is an iterative GJK).
+fn cylinder_ray(cylinder: &Cylinder, ray: &Ray) -> Option<f64> {
+    let (o, d) = (ray.origin, ray.dir);
+    let (r, hh) = (cylinder.radius, cylinder.half_height);
+    if o.x * o.x + o.z * o.z <= r * r && o.y.abs() <= hh {
+        return Some(0.0);
+    }
+    let mut best: Option<f64> = None;
+    let mut keep = |t: f64| {
+        if t >= 0.0 && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    };
+    // The side: (ox + t dx)^2 + (oz + t dz)^2 = r^2, entering, within the caps.
+    let a = d.x * d.x + d.z * d.z;
+    if a > 0.0 {
+        let b = o.x * d.x + o.z * d.z;
+        let c = o.x * o.x + o.z * o.z - r * r;
+        let disc = b * b - a * c;
+        if disc >= 0.0 {
+            let t = (-b - disc.sqrt()) / a;
+            if (o.y + t * d.y).abs() <= hh {
+                keep(t);
+            }
+        }
+    }
+    // The caps.
+    if d.y != 0.0 {
+        for y in [-hh, hh] {
+            let t = (y - o.y) / d.y;
+            let (x, z) = (o.x + t * d.x, o.z + t * d.z);
+            if x * x + z * z <= r * r {
+                keep(t);
+            }
+        }
+    }
+    best
 }
 
 /// One coloured convex solid of the scene, in B.
@@ -823,6 +864,65 @@ pub fn capture(scenario: &Scenario, scene: &CameraScene, rng: &mut rand_pcg::Pcg
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closed_form_cylinder_hits_agree_with_parry() {
+        use rand::SeedableRng;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let cylinder = Cylinder::new(0.06, 0.035);
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let origin = Point3::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+            );
+            let target = Point3::new(
+                rng.random_range(-0.05..0.05),
+                rng.random_range(-0.08..0.08),
+                rng.random_range(-0.05..0.05),
+            );
+            let ray = Ray::new(origin, (target - origin) * rng.random_range(0.5..2.0));
+            if origin.x * origin.x + origin.z * origin.z <= 0.035 * 0.035 && origin.y.abs() <= 0.06
+            {
+                assert_eq!(cylinder_ray(&cylinder, &ray), Some(0.0));
+                continue;
+            }
+            let ours = cylinder_ray(&cylinder, &ray);
+            let theirs = cylinder.cast_local_ray(&ray, f64::MAX, true);
+            let scale = ray.dir.norm();
+            let rim_distance = |t: f64| {
+                let p = ray.point_at(t);
+                let side = ((p.x * p.x + p.z * p.z).sqrt() - 0.035).abs();
+                let cap = (p.y.abs() - 0.06).abs();
+                (side, cap)
+            };
+            if let Some(t) = ours {
+                // On the surface: on the side within the caps, or on a cap.
+                let p = ray.point_at(t);
+                let (side, cap) = rim_distance(t);
+                assert!(
+                    (side < 1e-9 && p.y.abs() <= 0.06 + 1e-9)
+                        || (cap < 1e-9 && (p.x * p.x + p.z * p.z).sqrt() <= 0.035 + 1e-9),
+                    "{ray:?}: {t} is off the surface"
+                );
+            }
+            match (ours, theirs) {
+                (Some(a), Some(b)) => {
+                    hits += 1;
+                    // parry's GJK cast stops within its tolerance.
+                    assert!((a - b).abs() * scale < 1e-3, "{ray:?}: {a} vs {b}");
+                }
+                (None, None) => {}
+                // Grazing rays may fall either side of the rim.
+                (a, b) => {
+                    let (side, cap) = rim_distance(a.or(b).unwrap_or(0.0));
+                    assert!(side.min(cap) < 1e-3, "{ray:?}: {a:?} vs {b:?}");
+                }
+            }
+        }
+        assert!(hits > 5_000, "only {hits} hits");
+    }
     use crate::goal::tests::nominal_scenario;
     use cablebt_core::{Fixture, Pose2D, Task, WrapDirection};
     use rand::SeedableRng;

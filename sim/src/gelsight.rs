@@ -412,8 +412,10 @@ fn noise_table(rng: &mut Pcg64, sigma: f64) -> Vec<i8> {
 }
 
 fn add_noise(rgb: &mut [u8], noise: &[i8]) {
+    // Offset to signed bytes, add with saturation, offset back: the same as
+    // clamping `pixel + noise` to 0..=255, in a form that vectorises.
     for (pixel, noise) in rgb.iter_mut().zip(noise) {
-        *pixel = pixel.saturating_add_signed(*noise);
+        *pixel = (((*pixel ^ 0x80) as i8).saturating_add(*noise) as u8) ^ 0x80;
     }
 }
 
@@ -692,6 +694,19 @@ impl MarkerStamps {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn noise_is_a_clamped_sum_for_every_pixel_and_noise_value() {
+        for pixel in 0..=255u8 {
+            let mut rgb = vec![pixel; 256];
+            let noise: Vec<i8> = (i8::MIN..=i8::MAX).collect();
+            add_noise(&mut rgb, &noise);
+            for (out, n) in rgb.iter().zip(&noise) {
+                let expected = (i16::from(pixel) + i16::from(*n)).clamp(0, 255) as u8;
+                assert_eq!(*out, expected, "pixel {pixel} noise {n}");
+            }
+        }
+    }
     use crate::snapshot::PadContactPoint;
 
     /// A cable lying along `angle_rad` through `center_m`: `n` elements over
