@@ -359,3 +359,39 @@ fn step_towards(tcp: &mut Isometry3<f64>, target: &Isometry3<f64>, max_step_m: f
     tcp.rotation = tcp.rotation.slerp(&target.rotation, f);
     f >= 1.0
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scripted motion really grasps and carries the cable, every sensor
+    /// renders, and a run is reproducible (in debug builds the world also
+    /// checks every step that the mobilities it keeps are current).
+    #[test]
+    fn the_script_grasps_renders_and_repeats() {
+        let task = crate::scenario::reference_task();
+        let scenario = Scenario::draw(&task, 1);
+        let run = || {
+            let cell = SimCell::with_config(scenario.clone(), SimConfig::default());
+            let stats = run_script(&cell, 12.0, CAMERA_PERIOD_S);
+            let snapshot = cell.snapshot();
+            (stats, snapshot.cable_centreline_in_board_m)
+        };
+        let (stats, line) = run();
+        assert_eq!(stats.steps, 12_000);
+        assert!(stats.grasps >= 1, "no grasp took hold: {stats:?}");
+        assert!(
+            (710..=730).contains(&stats.tactile_frames),
+            "{} tactile frames in 12 s at 60 Hz",
+            stats.tactile_frames
+        );
+        assert_eq!(stats.camera_captures, 3);
+        assert!(stats.asleep_fraction > 0.0 && stats.asleep_fraction < 1.0);
+        let (again, line_again) = run();
+        assert_eq!(
+            stats.asleep_fraction.to_bits(),
+            again.asleep_fraction.to_bits()
+        );
+        assert_eq!(line, line_again);
+    }
+}

@@ -241,6 +241,11 @@ pub struct World {
     pub finger_penetration_m: f64,
     /// Whether the grip slid when the mobilities were last assigned.
     mobility_sliding: bool,
+    /// Whether sleep, the plug's state or the grip changed since the
+    /// mobilities were last assigned.
+    mobility_dirty: bool,
+    /// The held nodes when the mobilities were last assigned.
+    mobility_holders: Vec<usize>,
 }
 
 /// Finger box half extents, m.
@@ -334,6 +339,8 @@ impl World {
             tcp_wrench_in_board: Wrench::default(),
             finger_penetration_m: 0.0,
             mobility_sliding: false,
+            mobility_dirty: true,
+            mobility_holders: Vec::new(),
             cable,
         }
     }
@@ -369,6 +376,7 @@ impl World {
         }
         if let Some(p) = &mut self.cable.plug {
             p.awake = true;
+            self.mobility_dirty = true;
         }
         self.sleep.plug_calm = 0;
     }
@@ -376,6 +384,7 @@ impl World {
     fn wake(&mut self, k: usize) {
         if self.sleep.asleep[k] {
             self.sleep.asleep[k] = false;
+            self.mobility_dirty = true;
         }
         self.sleep.calm[k] = 0;
     }
@@ -454,48 +463,88 @@ impl World {
             changed |= self.grip.sliding;
             self.grip.sliding = false;
         }
+        self.mobility_dirty |= changed;
         changed
     }
 
-    fn assign_mobility(&mut self, tcp: &Isometry3<f64>) {
+    /// The sliding pinch's plane turns with the fingers.
+    fn turn_pinch_plane(&mut self, tcp: &Isometry3<f64>) {
+        let normal = tcp.rotation * Vector3::y();
+        for &k in &self.grip.members {
+            if !self.holders.iter().any(|hd| hd.node == k) {
+                self.cable.mobility[k] = Mobility::Plane(normal);
+            }
+        }
+    }
+
+    /// The mobilities and held frames the grip, sleep, the clamp and the
+    /// holders give now.
+    fn fresh_mobility(&self, tcp: &Isometry3<f64>) -> (Vec<Mobility>, Vec<bool>) {
         let n = self.cable.nodes();
         let normal = tcp.rotation * Vector3::y();
-        self.mobility_sliding = self.grip.sliding;
-        for k in 0..n {
-            self.cable.mobility[k] = if k == 0 && self.cable.clamp_frame.is_some() {
-                Mobility::Fixed
-            } else if self.grip.member[k] {
-                if self.grip.sliding {
-                    Mobility::Plane(normal)
-                } else {
+        let mut mobility: Vec<Mobility> = (0..n)
+            .map(|k| {
+                if k == 0 && self.cable.clamp_frame.is_some() {
                     Mobility::Fixed
+                } else if self.grip.member[k] {
+                    if self.grip.sliding {
+                        Mobility::Plane(normal)
+                    } else {
+                        Mobility::Fixed
+                    }
+                } else if self.sleep.asleep[k] {
+                    Mobility::Fixed
+                } else {
+                    Mobility::Free
                 }
-            } else if self.sleep.asleep[k] {
-                Mobility::Fixed
-            } else {
-                Mobility::Free
-            };
-        }
+            })
+            .collect();
         for h in &self.holders {
             if h.node < n {
-                self.cable.mobility[h.node] = Mobility::Fixed;
+                mobility[h.node] = Mobility::Fixed;
             }
         }
         let any_holders = !self.holders.is_empty();
-        for j in 0..self.cable.segments() {
-            let a = self.cable.mobility[j];
-            let b = self.cable.mobility[j + 1];
-            let gripped = self.grip.member[j] && self.grip.member[j + 1] && !self.grip.sliding;
-            let sleeping = self.sleep.asleep[j] && self.sleep.asleep[j + 1];
-            let clamp_sleep = j == 0 && matches!(a, Mobility::Fixed) && self.sleep.asleep[1];
-            let held = any_holders
-                && self.holders.iter().any(|h| h.node == j)
-                && self.holders.iter().any(|h| h.node == j + 1);
-            self.cable.q_fixed[j] = (gripped || sleeping || clamp_sleep || held)
-                && matches!(a, Mobility::Fixed)
-                && matches!(b, Mobility::Fixed);
-        }
+        let q_fixed = (0..self.cable.segments())
+            .map(|j| {
+                let (a, b) = (mobility[j], mobility[j + 1]);
+                let gripped = self.grip.member[j] && self.grip.member[j + 1] && !self.grip.sliding;
+                let sleeping = self.sleep.asleep[j] && self.sleep.asleep[j + 1];
+                let clamp_sleep = j == 0 && matches!(a, Mobility::Fixed) && self.sleep.asleep[1];
+                let held = any_holders
+                    && self.holders.iter().any(|h| h.node == j)
+                    && self.holders.iter().any(|h| h.node == j + 1);
+                (gripped || sleeping || clamp_sleep || held)
+                    && matches!(a, Mobility::Fixed)
+                    && matches!(b, Mobility::Fixed)
+            })
+            .collect();
+        (mobility, q_fixed)
+    }
+
+    fn assign_mobility(&mut self, tcp: &Isometry3<f64>) {
+        self.mobility_sliding = self.grip.sliding;
+        self.mobility_dirty = false;
+        self.mobility_holders.clear();
+        self.mobility_holders
+            .extend(self.holders.iter().map(|hd| hd.node));
+        let (mobility, q_fixed) = self.fresh_mobility(tcp);
+        self.cable.mobility.copy_from_slice(&mobility);
+        self.cable.q_fixed.copy_from_slice(&q_fixed);
         self.cable.refresh_busy();
+    }
+
+    /// Debug builds check that mobilities kept from an earlier substep are
+    /// the ones [`World::assign_mobility`] would give now.
+    fn debug_check_mobility(&self, tcp: &Isometry3<f64>) {
+        if cfg!(debug_assertions) {
+            let (mobility, q_fixed) = self.fresh_mobility(tcp);
+            debug_assert!(
+                mobility == self.cable.mobility && q_fixed == self.cable.q_fixed,
+                "kept mobilities are stale at t = {} s",
+                self.time_s
+            );
+        }
     }
 
     /// Advances one fixed step.
@@ -576,20 +625,34 @@ impl World {
             let fingers_b = finger_poses(&tcp_b, width_b);
             // Mobility changes within a step only where the fingers pinch.
             if s == 0 {
-                self.update_grip_membership(&tcp_a);
-                self.assign_mobility(&tcp_a);
+                let changed = self.update_grip_membership(&tcp_a);
+                let holders_moved = self.holders.len() != self.mobility_holders.len()
+                    || self
+                        .holders
+                        .iter()
+                        .zip(&self.mobility_holders)
+                        .any(|(hd, k)| hd.node != *k);
+                if changed
+                    || holders_moved
+                    || self.mobility_dirty
+                    || self.grip.sliding != self.mobility_sliding
+                {
+                    self.assign_mobility(&tcp_a);
+                } else {
+                    if self.grip.sliding {
+                        self.turn_pinch_plane(&tcp_a);
+                    }
+                    self.debug_check_mobility(&tcp_a);
+                }
             } else if self.grip.active || self.gripper.pinching() {
                 let changed = self.update_grip_membership(&tcp_a);
                 if changed || self.grip.sliding != self.mobility_sliding {
                     self.assign_mobility(&tcp_a);
-                } else if self.grip.sliding {
-                    // The pinch's plane turns with the fingers.
-                    let normal = tcp_a.rotation * Vector3::y();
-                    for &k in &self.grip.members {
-                        if !self.holders.iter().any(|hd| hd.node == k) {
-                            self.cable.mobility[k] = Mobility::Plane(normal);
-                        }
+                } else {
+                    if self.grip.sliding {
+                        self.turn_pinch_plane(&tcp_a);
                     }
+                    self.debug_check_mobility(&tcp_a);
                 }
             }
 
@@ -840,6 +903,7 @@ impl World {
                 || horizontal > mu * plug_weight + WAKE_FORCE_TOLERANCE_N
             {
                 p.awake = true;
+                self.mobility_dirty = true;
                 self.sleep.plug_calm = 0;
             }
         }
@@ -896,6 +960,7 @@ impl World {
         if plug_near {
             if let Some(p) = &mut self.cable.plug {
                 p.awake = true;
+                self.mobility_dirty = true;
             }
             self.sleep.plug_calm = 0;
         }
@@ -952,6 +1017,7 @@ impl World {
             }
             if self.sleep.calm[k] >= SLEEP_AFTER_STEPS && self.sleep.supported[k] {
                 self.sleep.asleep[k] = true;
+                self.mobility_dirty = true;
                 self.cable.v[k] = Vector3::zeros();
             }
         }
@@ -964,6 +1030,7 @@ impl World {
             plug_calm = self.sleep.plug_calm >= SLEEP_AFTER_STEPS;
             if plug_calm && self.sleep.plug_supported {
                 p.awake = false;
+                self.mobility_dirty = true;
                 p.vel = Vector3::zeros();
                 p.omega = Vector3::zeros();
             }
@@ -994,11 +1061,13 @@ impl World {
                 if self.cable.is_plug_node(i) {
                     if let Some(p) = &mut self.cable.plug {
                         p.awake = false;
+                        self.mobility_dirty = true;
                         p.vel = Vector3::zeros();
                         p.omega = Vector3::zeros();
                     }
                 } else {
                     self.sleep.asleep[i] = true;
+                    self.mobility_dirty = true;
                     self.cable.v[i] = Vector3::zeros();
                 }
             }
