@@ -469,29 +469,40 @@ impl Cable {
         let n = self.x.len();
         self.node_plain.resize(n, false);
         self.node_w.resize(n, 0.0);
-        for k in 0..n {
-            let (plain, w) = if self.is_plug_node(k) {
-                (false, 0.0)
-            } else {
-                match self.mobility[k] {
-                    Mobility::Free => (true, self.base_inv_mass(k)),
-                    Mobility::Fixed => (true, 0.0),
-                    Mobility::Plane(_) => (false, 0.0),
-                }
+        for (k, ((plain, w), mobility)) in self
+            .node_plain
+            .iter_mut()
+            .zip(&mut self.node_w)
+            .zip(&self.mobility)
+            .enumerate()
+        {
+            (*plain, *w) = match mobility {
+                Mobility::Free => (true, self.node_inv_mass),
+                Mobility::Fixed => (true, 0.0),
+                Mobility::Plane(_) => (false, 0.0),
             };
-            self.node_plain[k] = plain;
-            self.node_w[k] = w;
+            if k == 0 && *w > 0.0 {
+                *w = self.end_inv_mass;
+            }
+        }
+        if n > 0 {
+            if n > 1 && self.node_w[n - 1] > 0.0 {
+                self.node_w[n - 1] = self.end_inv_mass;
+            }
+            if self.plug.is_some() {
+                (self.node_plain[n - 1], self.node_w[n - 1]) = (false, 0.0);
+            }
         }
         let plug_still = self.plug.as_ref().is_some_and(|p| !p.awake);
-        let fixed = |c: &Cable, k: usize| {
-            if k + 1 == n && c.plug.is_some() {
+        for j in 0..self.q.len() {
+            let fixed_b = if j + 2 == n && self.plug.is_some() {
                 plug_still
             } else {
-                matches!(c.mobility[k], Mobility::Fixed)
-            }
-        };
-        for j in 0..self.q.len() {
-            self.busy[j] = !(self.q_fixed[j] && fixed(self, j) && fixed(self, j + 1));
+                matches!(self.mobility[j + 1], Mobility::Fixed)
+            };
+            // Node j is never the plug's (it has a segment after it).
+            let fixed_a = matches!(self.mobility[j], Mobility::Fixed);
+            self.busy[j] = !(self.q_fixed[j] && fixed_a && fixed_b);
         }
         // Held nodes outside every busy run keep no velocity of their own, and
         // their start-of-substep state is where they are (the substep updates

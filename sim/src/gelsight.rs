@@ -611,6 +611,10 @@ struct Stamp {
     reach: i32,
     offsets: Vec<(i32, i32)>,
     keep_q8: Vec<u16>,
+    /// The same disc as runs along rows: (dy, first dx, range in `run_keep`),
+    /// with each keep factor repeated for the three channels.
+    runs: Vec<(i32, i32, std::ops::Range<usize>)>,
+    run_keep: Vec<u16>,
 }
 
 /// Marker discs precomputed at 1/8-pixel phases, so a frame stamps markers with
@@ -645,6 +649,18 @@ impl MarkerStamps {
                         }
                     }
                 }
+                // The disc is convex: each row's pixels are one run.
+                let mut i = 0;
+                while i < stamp.offsets.len() {
+                    let (dx0, dy) = stamp.offsets[i];
+                    let start = stamp.run_keep.len();
+                    while i < stamp.offsets.len() && stamp.offsets[i].1 == dy {
+                        let keep = stamp.keep_q8[i];
+                        stamp.run_keep.extend([keep, keep, keep]);
+                        i += 1;
+                    }
+                    stamp.runs.push((dy, dx0, start..stamp.run_keep.len()));
+                }
                 stamps.push(stamp);
             }
         }
@@ -667,12 +683,13 @@ impl MarkerStamps {
         let (ix, iy) = (ix as i64, iy as i64);
         let reach = i64::from(stamp.reach);
         if ix >= reach && iy >= reach && ix + reach < WIDTH as i64 && iy + reach < HEIGHT as i64 {
-            // The whole disc is on the image: no per-pixel bounds.
+            // The whole disc is on the image: row runs, no per-pixel bounds.
             let centre = iy as usize * WIDTH + ix as usize;
-            for (&(dx, dy), &keep) in stamp.offsets.iter().zip(&stamp.keep_q8) {
-                let pixel = centre as i64 + i64::from(dy) * WIDTH as i64 + i64::from(dx);
-                let base = pixel as usize * 3;
-                for value in &mut rgb[base..base + 3] {
+            for (dy, dx0, keep) in &stamp.runs {
+                let first = centre as i64 + i64::from(*dy) * WIDTH as i64 + i64::from(*dx0);
+                let base = first as usize * 3;
+                let keep = &stamp.run_keep[keep.clone()];
+                for (value, keep) in rgb[base..base + keep.len()].iter_mut().zip(keep) {
                     *value = ((u16::from(*value) * keep + 128) >> 8) as u8;
                 }
             }
@@ -694,6 +711,37 @@ impl MarkerStamps {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn row_runs_stamp_the_same_disc_as_single_pixels() {
+        let stamps = MarkerStamps::new(0.3);
+        let mut rng = rand_pcg::Pcg64::new(3, 5);
+        for _ in 0..200 {
+            let centre = Vector2::new(
+                rng.random_range(10.0..(WIDTH as f64 - 10.0)),
+                rng.random_range(10.0..(HEIGHT as f64 - 10.0)),
+            );
+            let background: Vec<u8> = (0..FRAME_BYTES).map(|i| (i * 7 % 251) as u8).collect();
+            let mut fast = background.clone();
+            stamps.stamp(&mut fast, &centre);
+            // The reference: every offset on its own.
+            let q = STAMP_PHASES as f64;
+            let (qx, qy) = ((centre.x * q).round(), (centre.y * q).round());
+            let (ix, iy) = ((qx / q).floor(), (qy / q).floor());
+            let stamp =
+                &stamps.stamps[((qy - iy * q) as usize) * STAMP_PHASES + (qx - ix * q) as usize];
+            let mut slow = background;
+            for (&(dx, dy), &keep) in stamp.offsets.iter().zip(&stamp.keep_q8) {
+                let base = ((iy as i64 + i64::from(dy)) as usize * WIDTH
+                    + (ix as i64 + i64::from(dx)) as usize)
+                    * 3;
+                for value in &mut slow[base..base + 3] {
+                    *value = ((u16::from(*value) * keep + 128) >> 8) as u8;
+                }
+            }
+            assert!(fast == slow, "marker at {centre:?}");
+        }
+    }
 
     #[test]
     fn noise_is_a_clamped_sum_for_every_pixel_and_noise_value() {

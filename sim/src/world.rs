@@ -246,6 +246,15 @@ pub struct World {
     mobility_dirty: bool,
     /// The held nodes when the mobilities were last assigned.
     mobility_holders: Vec<usize>,
+    scratch: StepScratch,
+}
+
+/// Buffers a step fills and drops, kept to spare the allocations.
+#[derive(Debug, Default)]
+struct StepScratch {
+    seg_awake: Vec<bool>,
+    skip_finger: Vec<bool>,
+    boundary: Vec<usize>,
 }
 
 /// Finger box half extents, m.
@@ -341,6 +350,7 @@ impl World {
             mobility_sliding: false,
             mobility_dirty: true,
             mobility_holders: Vec::new(),
+            scratch: StepScratch::default(),
             cable,
         }
     }
@@ -405,7 +415,14 @@ impl World {
         let h = finger_half_extents();
         let r = self.cable.params.radius_m;
         let inv = tcp.inverse();
+        // The gap's box lies in this ball: nodes outside it need no transform.
+        let centre = (tcp * Point3::new(0.0, 0.0, -h.z)).coords;
+        let half_gap = 0.5 * width_m + 0.5 * r;
+        let reach2 = h.x * h.x + h.z * h.z + half_gap * half_gap;
         let between = self.cable.x.iter().any(|x| {
+            if (x - centre).norm_squared() > reach2 {
+                return false;
+            }
             let t = inv * Point3::from(*x);
             t.x.abs() <= h.x
                 && t.z <= 0.0
@@ -480,46 +497,53 @@ impl World {
     /// The mobilities and held frames the grip, sleep, the clamp and the
     /// holders give now.
     fn fresh_mobility(&self, tcp: &Isometry3<f64>) -> (Vec<Mobility>, Vec<bool>) {
-        let n = self.cable.nodes();
+        let mut mobility = vec![Mobility::Free; self.cable.nodes()];
+        let mut q_fixed = vec![false; self.cable.segments()];
+        self.fill_mobility(tcp, &mut mobility, &mut q_fixed);
+        (mobility, q_fixed)
+    }
+
+    fn fill_mobility(&self, tcp: &Isometry3<f64>, mobility: &mut [Mobility], q_fixed: &mut [bool]) {
+        let n = mobility.len();
         let normal = tcp.rotation * Vector3::y();
-        let mut mobility: Vec<Mobility> = (0..n)
-            .map(|k| {
-                if k == 0 && self.cable.clamp_frame.is_some() {
-                    Mobility::Fixed
-                } else if self.grip.member[k] {
-                    if self.grip.sliding {
-                        Mobility::Plane(normal)
-                    } else {
-                        Mobility::Fixed
-                    }
-                } else if self.sleep.asleep[k] {
-                    Mobility::Fixed
-                } else {
-                    Mobility::Free
-                }
-            })
-            .collect();
+        let (member, asleep) = (&self.grip.member[..n], &self.sleep.asleep[..n]);
+        let pinched = if self.grip.sliding {
+            Mobility::Plane(normal)
+        } else {
+            Mobility::Fixed
+        };
+        for ((m, pinch), sleeps) in mobility.iter_mut().zip(member).zip(asleep) {
+            *m = if *pinch {
+                pinched
+            } else if *sleeps {
+                Mobility::Fixed
+            } else {
+                Mobility::Free
+            };
+        }
+        if self.cable.clamp_frame.is_some() && n > 0 {
+            mobility[0] = Mobility::Fixed;
+        }
         for h in &self.holders {
             if h.node < n {
                 mobility[h.node] = Mobility::Fixed;
             }
         }
         let any_holders = !self.holders.is_empty();
-        let q_fixed = (0..self.cable.segments())
-            .map(|j| {
-                let (a, b) = (mobility[j], mobility[j + 1]);
-                let gripped = self.grip.member[j] && self.grip.member[j + 1] && !self.grip.sliding;
-                let sleeping = self.sleep.asleep[j] && self.sleep.asleep[j + 1];
-                let clamp_sleep = j == 0 && matches!(a, Mobility::Fixed) && self.sleep.asleep[1];
+        let sliding = self.grip.sliding;
+        for (j, fixed) in q_fixed.iter_mut().enumerate() {
+            let both_fixed = matches!(mobility[j], Mobility::Fixed)
+                && matches!(mobility[j + 1], Mobility::Fixed);
+            *fixed = both_fixed && {
+                let gripped = member[j] && member[j + 1] && !sliding;
+                let sleeping = asleep[j] && asleep[j + 1];
+                let clamp_sleep = j == 0 && asleep.get(1).copied().unwrap_or(false);
                 let held = any_holders
                     && self.holders.iter().any(|h| h.node == j)
                     && self.holders.iter().any(|h| h.node == j + 1);
-                (gripped || sleeping || clamp_sleep || held)
-                    && matches!(a, Mobility::Fixed)
-                    && matches!(b, Mobility::Fixed)
-            })
-            .collect();
-        (mobility, q_fixed)
+                gripped || sleeping || clamp_sleep || held
+            };
+        }
     }
 
     fn assign_mobility(&mut self, tcp: &Isometry3<f64>) {
@@ -528,9 +552,11 @@ impl World {
         self.mobility_holders.clear();
         self.mobility_holders
             .extend(self.holders.iter().map(|hd| hd.node));
-        let (mobility, q_fixed) = self.fresh_mobility(tcp);
-        self.cable.mobility.copy_from_slice(&mobility);
-        self.cable.q_fixed.copy_from_slice(&q_fixed);
+        let mut mobility = std::mem::take(&mut self.cable.mobility);
+        let mut q_fixed = std::mem::take(&mut self.cable.q_fixed);
+        self.fill_mobility(tcp, &mut mobility, &mut q_fixed);
+        self.cable.mobility = mobility;
+        self.cable.q_fixed = q_fixed;
         self.cable.refresh_busy();
     }
 
@@ -571,22 +597,28 @@ impl World {
         self.update_grip_membership(&tcp0);
 
         // 3. Contacts for the step.
-        let seg_awake: Vec<bool> = (0..self.cable.segments())
-            .map(|j| !(self.sleep.asleep[j] && self.sleep.asleep[j + 1]))
-            .collect();
-        let skip_finger: Vec<bool> = (0..self.cable.segments())
-            .map(|j| self.grip.member[j] || self.grip.member[j + 1])
-            .collect();
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let asleep = &self.sleep.asleep;
+        scratch.seg_awake.clear();
+        scratch
+            .seg_awake
+            .extend(asleep.windows(2).map(|w| !(w[0] && w[1])));
+        let member = &self.grip.member;
+        scratch.skip_finger.clear();
+        scratch
+            .skip_finger
+            .extend(member.windows(2).map(|w| w[0] || w[1]));
+        let (seg_awake, skip_finger) = (&scratch.seg_awake, &scratch.skip_finger);
         let finger_travel = (tcp1.translation.vector - tcp0.translation.vector).norm()
             + (width1 - width0).abs()
             + tcp1.rotation.angle_to(&tcp0.rotation) * 0.06;
         let mut contacts = std::mem::take(&mut self.contacts);
         self.detector.detect(
             &self.cable,
-            &seg_awake,
+            seg_awake,
             &self.statics,
             Some(&fingers1),
-            &skip_finger,
+            skip_finger,
             &self.friction,
             self.config.contact_margin_m + finger_travel,
             dt,
@@ -604,14 +636,16 @@ impl World {
             .collect();
 
         let n_nodes = self.cable.nodes();
-        let boundary: Vec<usize> = (0..n_nodes)
-            .filter(|&k| {
-                (self.sleep.asleep[k]
-                    && ((k > 0 && !self.sleep.asleep[k - 1])
-                        || (k + 1 < n_nodes && !self.sleep.asleep[k + 1])))
-                    || self.cable.is_plug_node(k)
-            })
-            .collect();
+        scratch.boundary.clear();
+        for k in 0..n_nodes {
+            let asleep = &self.sleep.asleep;
+            if (asleep[k] && ((k > 0 && !asleep[k - 1]) || (k + 1 < n_nodes && !asleep[k + 1])))
+                || self.cable.is_plug_node(k)
+            {
+                scratch.boundary.push(k);
+            }
+        }
+        let boundary = &scratch.boundary;
 
         // 4. Substeps.
         for s in 0..substeps {
@@ -725,7 +759,7 @@ impl World {
             if self.config.sleeping {
                 // Only the ends of sleeping runs (and the plug) feel the awake cable.
                 let scale = 1.0 / (h * h * substeps as f64);
-                for &k in &boundary {
+                for &k in boundary {
                     self.sleep.force[k] += self.cable.reaction[k] * scale;
                 }
             }
@@ -748,6 +782,7 @@ impl World {
         if self.config.sleeping {
             self.fall_asleep();
         }
+        self.scratch = scratch;
         self.contacts = contacts;
         self.sum_wrench_and_pad(&tcp1, &fingers1, substeps as f64 * h * h);
         self.time_s += dt;
@@ -936,9 +971,13 @@ impl World {
             }
         }
         let finger_zones = 4;
+        let all_zones = zones.iter().skip(1).fold(zones[0], |all, z| all.merged(z));
         let mut plug_near = false;
         for k in 0..self.cable.nodes() {
             let x = Point3::from(self.cable.x[k]);
+            if !all_zones.contains_local_point(&x) {
+                continue;
+            }
             let is_plug = self.cable.is_plug_node(k);
             // The plug's own zone does not wake the plug.
             let zones_here = if is_plug {
