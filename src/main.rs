@@ -122,11 +122,12 @@ enum BenchCommand {
         /// The trial's seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Simulated seconds a run.
-        #[arg(long, default_value_t = 10.0)]
+        /// Simulated seconds a run (30 s: five grasp-and-carry cycles).
+        #[arg(long, default_value_t = 30.0)]
         sim_seconds: f64,
-        /// Runs; the median is reported.
-        #[arg(long, default_value_t = 3)]
+        /// Runs, one a scenario drawn from seeds `seed`, `seed + 1`, ...; the
+        /// median is reported.
+        #[arg(long, default_value_t = 5)]
         runs: usize,
         /// Also write the report as JSON here.
         #[arg(long)]
@@ -508,31 +509,48 @@ fn bench_sim(
         bail!("--sim-seconds must be a positive number, not {sim_seconds}");
     }
     println!(
-        "bench sim: {} ({} fixtures), seed {seed}, {sim_seconds} s simulated, {runs} run(s)",
+        "bench sim: {} ({} fixtures between START and CONNECTOR), seeds {seed}..{}, \
+         {sim_seconds} s simulated a run",
         path.display(),
-        task.route.len()
+        task.route.len().saturating_sub(2),
+        seed.wrapping_add(runs.max(1) as u64 - 1)
     );
+    let progress = indicatif::ProgressBar::new_spinner();
+    progress.set_message(format!("{runs} run(s) of {sim_seconds} s"));
+    progress.enable_steady_tick(std::time::Duration::from_millis(200));
     let report = cablebt_sim::bench::real_time_factor(&task, seed, sim_seconds, runs.max(1));
+    progress.finish_and_clear();
+    let clock = if report.factor_from_cpu_time {
+        "thread CPU time"
+    } else {
+        "wall clock"
+    };
+    for run in &report.runs {
+        println!(
+            "  seed {:>3}: {:5.1}x ({clock}), {:5.1}x wall; {} grasps held, {} missed, {} protective stops, \
+             {} tactile frames, {} clouds ({:.2} s), asleep {:.0} %",
+            run.seed,
+            run.real_time_factor,
+            run.wall_real_time_factor,
+            run.grasps,
+            run.failed_grasps,
+            run.protective_stops,
+            run.tactile_frames,
+            run.camera_captures,
+            run.camera_wall_s,
+            100.0 * run.mean_asleep_fraction
+        );
+    }
     println!(
-        "real-time factor {:.1} ({}), {:.1} by the wall clock (median wall {:.2} s of {:?}); \
-         {} steps of {} s x {} substeps, {} segments, {} tactile frames, {} camera captures, \
-         mean asleep {:.0} %",
+        "real-time factor {:.1} (median of {} runs, {clock}), {:.1} by the wall clock; \
+         {} s simulated a run in steps of {} s x {} substeps, {} segments",
         report.real_time_factor,
-        if report.factor_from_cpu_time {
-            "thread CPU time"
-        } else {
-            "wall clock"
-        },
+        report.runs.len(),
         report.wall_real_time_factor,
-        report.median_wall_s,
-        report.wall_s,
-        report.steps,
+        report.sim_seconds,
         report.dt_s,
         report.substeps,
         report.segments,
-        report.tactile_frames,
-        report.camera_captures,
-        100.0 * report.mean_asleep_fraction
     );
     if let Some(json) = json {
         let text = serde_json::to_string_pretty(&report)?;

@@ -1,7 +1,7 @@
 //! Runs the simulator bench and prints its report (a quick look; the criterion
 //! bench and `cablebt bench sim` are the real entry points).
 //!
-//! `bench_once [SIM_SECONDS=5] [CAMERA_PERIOD_S=5] [RUNS=1]`
+//! `bench_once [SIM_SECONDS=5] [CAMERA_PERIOD_S=5] [RUNS=1] [SEED=1]`
 fn main() {
     let arg = |i: usize, default: f64| {
         std::env::args()
@@ -10,14 +10,15 @@ fn main() {
             .unwrap_or(default)
     };
     let task = cablebt_sim::scenario::reference_task();
-    let (seconds, camera, runs) = (
+    let (seconds, camera, runs, seed) = (
         arg(1, 5.0),
         arg(2, cablebt_sim::bench::CAMERA_PERIOD_S),
         arg(3, 1.0),
+        arg(4, 1.0),
     );
     let report = cablebt_sim::bench::real_time_factor_with(
         &task,
-        1,
+        seed as u64,
         seconds,
         runs as usize,
         Default::default(),

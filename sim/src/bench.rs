@@ -1,9 +1,13 @@
 //! The simulator's real-time factor on one core.
 //!
-//! [`real_time_factor`] runs a whole scenario (a task and a seed: every fixture,
-//! the 1 m cable, the plug) through its `hw` rig exactly as a control loop would,
-//! with every sensor rendering, and times it on the wall clock (the one place in
-//! the crate that reads it: measuring, not simulating).
+//! [`real_time_factor`] runs whole scenarios (a task and a seed: every fixture,
+//! the 1 m cable, the plug) through their `hw` rig exactly as a control loop
+//! would, with every sensor rendering, and times them by the thread's CPU time
+//! and the wall clock (the one place in the crate that reads a clock:
+//! measuring, not simulating). Each run draws its own scenario from the next
+//! seed, so the median covers the scenarios' variation (where the cable lies,
+//! whether a grasp holds, how often a taut cable stops the arm) as well as the
+//! machine's.
 //!
 //! # What runs
 //! - The control loop streams a TCP target at 500 Hz and advances the clock
@@ -50,27 +54,54 @@ pub fn thread_cpu_s() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-/// What a bench run measured.
+/// One run of the bench: one scenario, drawn from its seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchRun {
+    /// The scenario's seed.
+    pub seed: u64,
+    /// Simulated seconds over the seconds of thread CPU time the run took (wall
+    /// time where the platform does not report CPU time).
+    pub real_time_factor: f64,
+    /// Simulated seconds over wall seconds.
+    pub wall_real_time_factor: f64,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Thread CPU time, s, where the platform reports it.
+    pub cpu_s: Option<f64>,
+    /// Physics steps.
+    pub steps: u64,
+    /// GelSight frames synthesised.
+    pub tactile_frames: u64,
+    /// Kinect clouds captured.
+    pub camera_captures: u64,
+    /// Wall time spent in camera captures, s (part of the factor).
+    pub camera_wall_s: f64,
+    /// Grasps that took hold.
+    pub grasps: u32,
+    /// Grasps that closed on nothing.
+    pub failed_grasps: u32,
+    /// Protective stops (reset by the script).
+    pub protective_stops: u32,
+    /// Mean fraction of cable nodes asleep.
+    pub mean_asleep_fraction: f64,
+    /// Setup time of the cell (settling, static camera render), wall s; not
+    /// part of the factor.
+    pub setup_wall_s: f64,
+}
+
+/// What the bench measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchReport {
-    /// Simulated seconds over the seconds one core spent on them, median over
-    /// the runs: thread CPU time where the platform reports it (so a machine
-    /// shared with other work does not distort it), wall time otherwise.
+    /// The median of the runs' real-time factors (one core: thread CPU time
+    /// where the platform reports it, so a machine shared with other work does
+    /// not distort it, wall time otherwise).
     pub real_time_factor: f64,
-    /// Simulated seconds over wall seconds, median over the runs.
+    /// The median of the runs' wall-clock factors.
     pub wall_real_time_factor: f64,
-    /// Median wall time of a run, s.
-    pub median_wall_s: f64,
-    /// Wall time of each run, s.
-    pub wall_s: Vec<f64>,
-    /// Thread CPU time of each run, s (empty where not available).
-    pub cpu_s: Vec<f64>,
-    /// Whether `real_time_factor` comes from CPU time (else wall time).
+    /// Whether the factors come from CPU time (else wall time).
     pub factor_from_cpu_time: bool,
     /// Simulated time of each run, s.
     pub sim_seconds: f64,
-    /// Physics steps a run.
-    pub steps: u64,
     /// Step length, s.
     pub dt_s: f64,
     /// Substeps a step.
@@ -79,33 +110,18 @@ pub struct BenchReport {
     pub segments: usize,
     /// Fixtures on the board.
     pub fixtures: usize,
-    /// GelSight frames synthesised a run.
-    pub tactile_frames: u64,
-    /// Kinect clouds captured a run.
-    pub camera_captures: u64,
-    /// Grasps that took hold in the last run.
-    pub grasps: u32,
-    /// Grasps that closed on nothing in the last run.
-    pub failed_grasps: u32,
-    /// Protective stops in the last run (reset by the script).
-    pub protective_stops: u32,
-    /// Mean fraction of cable nodes asleep over the last run.
-    pub mean_asleep_fraction: f64,
-    /// The seed.
-    pub seed: u64,
     /// The board.
     pub board_id: String,
-    /// Wall time spent in camera captures in the last run, s (part of the factor).
-    pub camera_wall_s: f64,
     /// Simulated time between camera captures, s.
     pub camera_period_s: f64,
-    /// Setup time of the cell (settling, static camera render) of the last run,
-    /// wall s; not part of the factor.
-    pub setup_wall_s: f64,
+    /// The runs, one a seed: `seed`, `seed + 1`, ...
+    pub runs: Vec<BenchRun>,
 }
 
-/// Runs the scripted scenario `runs` times for `sim_seconds` each and reports
-/// the real-time factor (median over the runs).
+/// Runs the scripted scenario on `runs` scenarios of `task` drawn from seeds
+/// `seed`, `seed + 1`, ... for `sim_seconds` each and reports the real-time
+/// factor (median over the runs: over the scenario's variation and the
+/// machine's).
 pub fn real_time_factor(task: &Task, seed: u64, sim_seconds: f64, runs: usize) -> BenchReport {
     real_time_factor_with(
         task,
@@ -126,55 +142,62 @@ pub fn real_time_factor_with(
     config: SimConfig,
     camera_period_s: f64,
 ) -> BenchReport {
-    let scenario = Scenario::draw(task, seed);
-    let mut wall = Vec::with_capacity(runs.max(1));
-    let mut cpu = Vec::with_capacity(runs.max(1));
-    let mut last = RunStats::default();
-    let mut setup_wall_s = 0.0;
-    for _ in 0..runs.max(1) {
+    let mut results = Vec::with_capacity(runs.max(1));
+    let mut fixtures = 0;
+    for i in 0..runs.max(1) as u64 {
+        let run_seed = seed.wrapping_add(i);
+        let scenario = Scenario::draw(task, run_seed);
+        fixtures = scenario.fixtures.len();
         let setup = Instant::now();
-        let cell = SimCell::with_config(scenario.clone(), config);
-        setup_wall_s = setup.elapsed().as_secs_f64();
+        let cell = SimCell::with_config(scenario, config);
+        let setup_wall_s = setup.elapsed().as_secs_f64();
         let start = Instant::now();
         let cpu_start = thread_cpu_s();
-        last = run_script(&cell, sim_seconds, camera_period_s);
-        wall.push(start.elapsed().as_secs_f64());
-        if let (Some(a), Some(b)) = (cpu_start, thread_cpu_s()) {
-            cpu.push(b - a);
-        }
+        let stats = run_script(&cell, sim_seconds, camera_period_s);
+        let wall_s = start.elapsed().as_secs_f64();
+        let cpu_s = match (cpu_start, thread_cpu_s()) {
+            (Some(a), Some(b)) => Some(b - a),
+            _ => None,
+        };
+        results.push(BenchRun {
+            seed: run_seed,
+            real_time_factor: sim_seconds / cpu_s.unwrap_or(wall_s),
+            wall_real_time_factor: sim_seconds / wall_s,
+            wall_s,
+            cpu_s,
+            steps: stats.steps,
+            tactile_frames: stats.tactile_frames,
+            camera_captures: stats.camera_captures,
+            camera_wall_s: stats.camera_wall_s,
+            grasps: stats.grasps,
+            failed_grasps: stats.failed_grasps,
+            protective_stops: stats.protective_stops,
+            mean_asleep_fraction: stats.asleep_fraction,
+            setup_wall_s,
+        });
     }
-    let median_of = |v: &[f64]| {
-        let mut sorted = v.to_vec();
+    let median_of = |values: Vec<f64>| {
+        let mut sorted = values;
         sorted.sort_by(f64::total_cmp);
-        sorted[sorted.len() / 2]
+        let n = sorted.len();
+        if n % 2 == 1 {
+            sorted[n / 2]
+        } else {
+            0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+        }
     };
-    let median = median_of(&wall);
-    let from_cpu = cpu.len() == wall.len();
-    let one_core = if from_cpu { median_of(&cpu) } else { median };
     BenchReport {
-        real_time_factor: sim_seconds / one_core,
-        wall_real_time_factor: sim_seconds / median,
-        median_wall_s: median,
-        wall_s: wall,
-        cpu_s: cpu,
-        factor_from_cpu_time: from_cpu,
+        real_time_factor: median_of(results.iter().map(|r| r.real_time_factor).collect()),
+        wall_real_time_factor: median_of(results.iter().map(|r| r.wall_real_time_factor).collect()),
+        factor_from_cpu_time: results.iter().all(|r| r.cpu_s.is_some()),
         sim_seconds,
-        steps: last.steps,
         dt_s: config.dt_s,
         substeps: config.substeps,
         segments: crate::scenario::cable_segment_count(),
-        fixtures: scenario.fixtures.len(),
-        tactile_frames: last.tactile_frames,
-        camera_captures: last.camera_captures,
-        grasps: last.grasps,
-        failed_grasps: last.failed_grasps,
-        protective_stops: last.protective_stops,
-        mean_asleep_fraction: last.asleep_fraction,
-        seed,
+        fixtures,
         board_id: task.board_id.clone(),
-        setup_wall_s,
-        camera_wall_s: last.camera_wall_s,
         camera_period_s,
+        runs: results,
     }
 }
 

@@ -918,7 +918,20 @@ impl Cable {
                     }
                     let (qa, qb) = (seg_w(i), seg_w(i + 1));
                     let qsum = qa + qb;
-                    if qsum > 0.0 {
+                    if qsum == q_common {
+                        // Two free frames: on scalars.
+                        let d3 = tangent_of(&q[i]);
+                        let (oa, ob) = (omega[i], omega[i + 1]);
+                        let (dx, dy, dz) = (ob.x - oa.x, ob.y - oa.y, ob.z - oa.z);
+                        let along =
+                            (dx * d3.x + dy * d3.y + dz * d3.z) * (twist_common - turn_common);
+                        let ix = dx * turn_common + d3.x * along;
+                        let iy = dy * turn_common + d3.y * along;
+                        let iz = dz * turn_common + d3.z * along;
+                        let k = seg_inv_inertia;
+                        omega[i] = Vector3::new(oa.x + ix * k, oa.y + iy * k, oa.z + iz * k);
+                        omega[i + 1] = Vector3::new(ob.x - ix * k, ob.y - iy * k, ob.z - iz * k);
+                    } else if qsum > 0.0 {
                         let (twist, turn_f) = if qsum == q_common {
                             (twist_common, turn_common)
                         } else {
