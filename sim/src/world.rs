@@ -20,11 +20,21 @@
 //! stops. Nodes enter and leave the pinch as the cable moves.
 //!
 //! # Sleeping
-//! A node that rests on a static shape, slower than [`SLEEP_SPEED_M_PER_S`] for
-//! [`SLEEP_AFTER_STEPS`] steps and away from the fingers and the plug, sleeps: it
-//! is held still and its segments are skipped. It wakes when the constraints
-//! pull on it harder than its static friction holds, when it is lifted, or when
-//! the fingers or the plug come near.
+//! A node slower than [`SLEEP_SPEED_M_PER_S`] for [`SLEEP_AFTER_STEPS`] steps
+//! and away from the fingers and the plug sleeps: it is held still and the
+//! substeps skip its segments. It falls asleep on its own when it rests on a
+//! static shape, or with its whole island (every node between two anchors or
+//! sleeping runs, and the plug if the island reaches it) when all of the island
+//! is calm: a span between supports or an overhang carried by its stiffness is
+//! in equilibrium too, as rigid-body engines put islands to sleep.
+//!
+//! A sleeping run's end wakes when the awake cable next to it moves faster than
+//! [`WAKE_SPEED_M_PER_S`], or when the force the awake cable exerts on it
+//! changes, from the one it settled in, by more than the run's static friction
+//! (or lifts it by more than its weight); any node wakes when the fingers or the
+//! plug come near or a holder takes it. The change and not the force itself: a
+//! resting cable keeps elastic stress (a bend held by friction further along),
+//! which the sleeping side balances.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
@@ -590,9 +600,16 @@ impl World {
         let width1 = self.gripper.width_m;
         let fingers1 = finger_poses(&tcp1, width1);
 
-        // 2. Wake near the fingers and the plug.
+        // 2. Wake near the fingers and the plug, and what a holder took.
         if self.config.sleeping {
             self.wake_near_movers(&tcp0, &tcp1, width0.max(width1));
+        }
+        for i in 0..self.holders.len() {
+            let k = self.holders[i].node;
+            if k < self.cable.nodes() && self.sleep.asleep[k] {
+                self.sleep.wakes[1] += 1;
+                self.wake(k);
+            }
         }
         self.update_grip_membership(&tcp0);
 
