@@ -495,25 +495,43 @@ pub fn solve(
         let (p_after, _, _) = body_point(cable, &c.body, &normal);
         let rel = (p_after - p_prev) - (point - point_prev);
         let slip = rel - normal * rel.dot(&normal);
-        let s = slip.norm();
-        if s < 1e-15 {
+        let Some(impulse) = friction_impulse(c, &slip, dl, |dir| {
+            inv_mass_of(cable, &c.body, dir, &p_after)
+        }) else {
             continue;
-        }
-        let dir = slip / s;
-        let wt = inv_mass_of(cable, &c.body, &dir, &p_after);
-        if wt <= 0.0 {
-            continue;
-        }
-        let stick = s / wt;
-        let f = if stick <= c.mu_static * dl {
-            stick
-        } else {
-            c.mu_kinetic * dl
         };
-        let impulse = -dir * f;
         apply_to_body(cable, &c.body, &impulse, &p_after);
         c.impulse_friction += impulse;
     }
+}
+
+/// Coulomb friction on a contact's slip over the substep, given the normal
+/// impulse `dl` and the inverse mass along a direction: the impulse that stops
+/// the slip where static friction can, else kinetic friction against it;
+/// `None` without slip or without anything to move.
+#[inline]
+fn friction_impulse(
+    c: &Contact,
+    slip: &Vector3<f64>,
+    dl: f64,
+    inv_mass_along: impl FnOnce(&Vector3<f64>) -> f64,
+) -> Option<Vector3<f64>> {
+    let s = slip.norm();
+    if s < 1e-15 {
+        return None;
+    }
+    let dir = slip / s;
+    let wt = inv_mass_along(&dir);
+    if wt <= 0.0 {
+        return None;
+    }
+    let stick = s / wt;
+    let f = if stick <= c.mu_static * dl {
+        stick
+    } else {
+        c.mu_kinetic * dl
+    };
+    Some(-dir * f)
 }
 
 /// [`solve`] for a node whose inverse mass is the scalar `w` against a static
@@ -532,20 +550,10 @@ fn solve_node_on_static(cable: &mut Cable, c: &mut Contact, k: usize, w: f64, mi
     let p_after = cable.x[k] - normal * r;
     let rel = p_after - (cable.x_prev[k] - normal * r);
     let slip = rel - normal * rel.dot(&normal);
-    let s = slip.norm();
-    if s < 1e-15 {
-        return;
+    if let Some(impulse) = friction_impulse(c, &slip, dl, |_| w) {
+        cable.x[k] += impulse * w;
+        c.impulse_friction += impulse;
     }
-    let dir = slip / s;
-    let stick = s / w;
-    let f = if stick <= c.mu_static * dl {
-        stick
-    } else {
-        c.mu_kinetic * dl
-    };
-    let impulse = -dir * f;
-    cable.x[k] += impulse * w;
-    c.impulse_friction += impulse;
 }
 
 trait IntoVectors {
