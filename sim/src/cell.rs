@@ -387,14 +387,8 @@ impl Gripper for SimGripper {
     }
 
     fn release(&self, width_m: f64, speed_m_per_s: f64) -> Result<Operation, HwError> {
-        check_width_speed(width_m, speed_m_per_s)?;
-        let (op, done) = Operation::new();
-        self.state
-            .lock()
-            .world
-            .gripper
-            .start_move(width_m, speed_m_per_s, done);
-        Ok(op)
+        // The WSG-50 releases by a position move to the opening.
+        self.move_to(width_m, speed_m_per_s)
     }
 
     fn stop(&self) -> Result<(), HwError> {
