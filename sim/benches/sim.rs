@@ -1,17 +1,42 @@
 #![allow(missing_docs)] // criterion_group! generates an undocumented fn.
 //! Criterion benches of the simulator: a physics step of the resting reference
-//! scenario, and one second of the scripted scenario with every sensor rendering
-//! (the figure `cablebt bench sim` reports as the real-time factor).
+//! scenario, a step of a fully awake 1 m cable sliding on the bare board
+//! (sleeping off: the rod's own cost), and one second of the scripted scenario
+//! with every sensor rendering (what `cablebt bench sim` times).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use cablebt_sim::scenario::reference_task;
+use nalgebra::{Point3, Vector3};
+
+use cablebt_sim::scenario::{cable_segment_count, reference_task};
+use cablebt_sim::world::{SimConfig, World, WorldSetup, straight_nodes};
 use cablebt_sim::{Scenario, SimCell};
 
 fn step_resting(c: &mut Criterion) {
     let cell = SimCell::new(Scenario::draw(&reference_task(), 1));
     c.bench_function("sim step, reference board at rest", |b| {
         b.iter(|| cell.step())
+    });
+}
+
+fn step_awake(c: &mut Criterion) {
+    let nodes = straight_nodes(
+        Point3::new(0.1, 0.1, 0.02),
+        Vector3::new(1.0, 0.6, 0.05),
+        cable_segment_count(),
+    );
+    let mut setup = WorldSetup::bare(nodes);
+    setup.config = SimConfig {
+        sleeping: false,
+        ..SimConfig::default()
+    };
+    let mut world = World::new(setup);
+    // Dropped onto the board: it lands, slides and keeps every segment busy.
+    for _ in 0..200 {
+        world.step();
+    }
+    c.bench_function("sim step, 143 awake segments on the board", |b| {
+        b.iter(|| world.step())
     });
 }
 
@@ -24,5 +49,5 @@ fn scripted_second(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_resting, scripted_second);
+criterion_group!(benches, step_resting, step_awake, scripted_second);
 criterion_main!(benches);
