@@ -84,6 +84,9 @@ pub struct BenchRun {
     pub protective_stops: u32,
     /// Mean fraction of cable nodes asleep.
     pub mean_asleep_fraction: f64,
+    /// The fastest any cable node moved at a control cycle, m/s (infinite if
+    /// the state ever held a NaN): a guard against a solver blowing up.
+    pub peak_node_speed_m_per_s: f64,
     /// Setup time of the cell (settling, static camera render), wall s; not
     /// part of the factor.
     pub setup_wall_s: f64,
@@ -173,6 +176,7 @@ pub fn real_time_factor_with(
             failed_grasps: stats.failed_grasps,
             protective_stops: stats.protective_stops,
             mean_asleep_fraction: stats.asleep_fraction,
+            peak_node_speed_m_per_s: stats.peak_node_speed_m_per_s,
             setup_wall_s,
         });
     }
@@ -211,6 +215,7 @@ struct RunStats {
     protective_stops: u32,
     asleep_fraction: f64,
     camera_wall_s: f64,
+    peak_node_speed_m_per_s: f64,
 }
 
 #[derive(Debug)]
@@ -320,6 +325,17 @@ fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStat
         let _ = rig.clock.advance_to(t);
         cell.with_state(|s| {
             asleep_sum += s.world.asleep_count() as f64 / s.world.cable.nodes() as f64;
+            let fastest2 =
+                s.world
+                    .cable
+                    .v
+                    .iter()
+                    .map(|v| v.norm_squared())
+                    .fold(
+                        0.0,
+                        |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
+                    );
+            stats.peak_node_speed_m_per_s = stats.peak_node_speed_m_per_s.max(fastest2.sqrt());
         });
         samples += 1.0;
     }
@@ -383,6 +399,13 @@ fn step_towards(tcp: &mut Isometry3<f64>, target: &Isometry3<f64>, max_step_m: f
     f >= 1.0
 }
 
+/// Node speed the tests take for a solver blowing up, m/s. Nothing in the cell
+/// moves faster than a few m/s: the arm moves at 0.08 m/s in the script, and
+/// stick-slip of a taut cable through a one- or two-node pinch flicks the
+/// nodes beside the fingers at up to about 5 m/s (seen in the sweep below).
+#[cfg(test)]
+const PEAK_SPEED_GUARD_M_PER_S: f64 = 20.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -410,11 +433,60 @@ mod tests {
         );
         assert_eq!(stats.camera_captures, 3);
         assert!(stats.asleep_fraction > 0.0 && stats.asleep_fraction < 1.0);
+        assert!(
+            stats.peak_node_speed_m_per_s < PEAK_SPEED_GUARD_M_PER_S,
+            "a node reached {} m/s",
+            stats.peak_node_speed_m_per_s
+        );
         let (again, line_again) = run();
         assert_eq!(
             stats.asleep_fraction.to_bits(),
             again.asleep_fraction.to_bits()
         );
         assert_eq!(line, line_again);
+    }
+}
+
+/// The bench's script on every standard board and several seeds: nothing blows
+/// up. A sweep of about a minute in release; run with
+/// `cargo test --release -p cablebt-sim -- --ignored sweep`.
+#[cfg(test)]
+mod sweep {
+    use super::*;
+
+    #[test]
+    #[ignore]
+    fn sweep_boards_and_seeds_without_blow_up() {
+        let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../boards"));
+        let mut boards: Vec<_> = std::fs::read_dir(dir)
+            .expect("boards/")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        boards.sort();
+        assert_eq!(boards.len(), 6);
+        for board in &boards {
+            let task = cablebt_core::taskfile::read_task_file(board).expect("a task file");
+            let report = real_time_factor(&task, 1, 20.0, 4);
+            for run in &report.runs {
+                println!(
+                    "{} seed {}: {:.1}x, {} grasps, {} stops, peak {:.2} m/s, asleep {:.0} %",
+                    board.display(),
+                    run.seed,
+                    run.real_time_factor,
+                    run.grasps,
+                    run.protective_stops,
+                    run.peak_node_speed_m_per_s,
+                    100.0 * run.mean_asleep_fraction
+                );
+                assert!(
+                    run.peak_node_speed_m_per_s < PEAK_SPEED_GUARD_M_PER_S,
+                    "{} seed {}: a node reached {} m/s",
+                    board.display(),
+                    run.seed,
+                    run.peak_node_speed_m_per_s
+                );
+            }
+        }
     }
 }
