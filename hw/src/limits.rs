@@ -440,6 +440,15 @@ impl<G: Gripper + ?Sized> LimitedGripper<G> {
     fn checked(&self, checks: Result<(), HwError>) -> Result<(), HwError> {
         checks.or_else(refused)
     }
+
+    /// The checks of an opening move (`move_to`, `release`).
+    fn checked_opening(&self, width_m: f64, speed_m_per_s: f64) -> Result<(), HwError> {
+        self.checked(
+            self.limits
+                .check_width(width_m)
+                .and_then(|()| self.limits.check_speed(speed_m_per_s)),
+        )
+    }
 }
 
 impl<G: Gripper + ?Sized> Gripper for LimitedGripper<G> {
@@ -448,11 +457,7 @@ impl<G: Gripper + ?Sized> Gripper for LimitedGripper<G> {
     }
 
     fn move_to(&self, width_m: f64, speed_m_per_s: f64) -> Result<Operation, HwError> {
-        self.checked(
-            self.limits
-                .check_width(width_m)
-                .and_then(|()| self.limits.check_speed(speed_m_per_s)),
-        )?;
+        self.checked_opening(width_m, speed_m_per_s)?;
         self.inner.move_to(width_m, speed_m_per_s)
     }
 
@@ -466,11 +471,7 @@ impl<G: Gripper + ?Sized> Gripper for LimitedGripper<G> {
     }
 
     fn release(&self, width_m: f64, speed_m_per_s: f64) -> Result<Operation, HwError> {
-        self.checked(
-            self.limits
-                .check_width(width_m)
-                .and_then(|()| self.limits.check_speed(speed_m_per_s)),
-        )?;
+        self.checked_opening(width_m, speed_m_per_s)?;
         self.inner.release(width_m, speed_m_per_s)
     }
 
