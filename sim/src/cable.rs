@@ -12,14 +12,20 @@
 //!   exactly along the whole chain by one Newton step of a tridiagonal system
 //!   a substep ([`Cable::solve_stretch`]);
 //! - **shear**, the part of `x[j+1] - x[j]` normal to d3 vanishes (Kugelstadt and
-//!   Schoemer 2018, rotation-vector form), Gauss-Seidel;
+//!   Schoemer 2018, rotation-vector form), Gauss-Seidel in two colours (even
+//!   segments, then odd: one colour's projections share no node);
 //! - **bend and twist**, the Darboux vector `2 Im(q[j]^-1 q[j+1])` (rotation from
 //!   one frame to the next, in frame j) equals its rest value with compliance
 //!   `l / EI` about d1 and d2 and `l / GJ` about d3 and stiffness-proportional
-//!   damping, Gauss-Seidel;
+//!   damping, Gauss-Seidel in two colours (pairs of one colour share no frame;
+//!   the damping, over three nodes a pair, in three);
 //! - the **clamp** holds node 0 and a fixed frame before segment 0; the **plug** is
 //!   a rigid body whose rear face centre *is* the last node, joined to the last
 //!   segment by a stiff bend-twist joint.
+//!
+//! Every loop runs only over the busy runs ([`Cable::ranges`]); the most common
+//! case (plain nodes, two free frames) is written out on scalars beside the
+//! general projection, which it equals.
 //!
 //! Every node has a [`Mobility`] for the substep: free, fixed (clamped,
 //! asleep, or stuck in the grip: moved by something else; constraints meet it as
