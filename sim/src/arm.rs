@@ -150,13 +150,17 @@ impl ArmModel {
         }
         let force = wrench_in_board.force_n.norm();
         // The stop trips on a contact force over the limit unless the arm is
-        // already backing out of it (after a reset, moving away is allowed).
+        // backing out of it (after a reset, moving away is allowed): the force
+        // not growing and the arm moving, or commanded to move, along it.
+        let commanded =
+            self.target_in_board.translation.vector - self.tcp_in_board.translation.vector;
         let backing_out = force <= self.last_force_n
-            && self
+            && (self
                 .twist_in_board
                 .linear_m_per_s
                 .dot(&wrench_in_board.force_n)
-                > 0.0;
+                > 0.0
+                || commanded.dot(&wrench_in_board.force_n) > 0.0);
         self.last_force_n = force;
         if force > spec::arm::PROTECTIVE_STOP_FORCE_N && !backing_out {
             self.mode = ArmMode::ProtectiveStop;

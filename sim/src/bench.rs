@@ -21,7 +21,8 @@
 //!   0.5 mm over the board; grasp at 15 N; lift 4 cm while pulling 5 cm
 //!   away from the clamp side; carry the cable 10 cm sideways; release to 30 mm;
 //!   rise 5 cm. After a protective stop (a taut cable, a fixture in the way) the
-//!   stop is reset, the fingers let go and the cycle goes on from the rise.
+//!   stop is reset, the fingers let go while the arm rises 5 cm from where it
+//!   stopped, and the cycle goes on from there.
 
 use std::time::Instant;
 
@@ -259,12 +260,13 @@ fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStat
             stats.protective_stops += 1;
             let _ = rig.arm.reset_protective_stop();
             tcp = cell.snapshot().tcp_in_board;
+            // Let go and back out upward from where it stopped (waiting for
+            // the fingers to open first could leave the arm pressed into
+            // what stopped it).
+            let _ = rig.gripper.release(0.03, 0.1);
             waypoint = tcp;
-            // Let go first, then rise from where it stopped.
-            phase = match rig.gripper.release(0.03, 0.1) {
-                Ok(op) => Phase::Release(op),
-                Err(_) => Phase::Rise,
-            };
+            waypoint.translation.vector.z += 0.05;
+            phase = Phase::Rise;
         }
         let reached = step_towards(&mut tcp, &waypoint, MOTION_SPEED_M_PER_S * CONTROL_PERIOD_S);
         phase = match phase {
@@ -478,6 +480,14 @@ mod sweep {
                     run.protective_stops,
                     run.peak_node_speed_m_per_s,
                     100.0 * run.mean_asleep_fraction
+                );
+                // A stop the arm cannot back out of repeats every cycle.
+                assert!(
+                    run.protective_stops < 500,
+                    "{} seed {}: {} protective stops in 20 s",
+                    board.display(),
+                    run.seed,
+                    run.protective_stops
                 );
                 assert!(
                     run.peak_node_speed_m_per_s < PEAK_SPEED_GUARD_M_PER_S,

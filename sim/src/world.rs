@@ -61,6 +61,10 @@ pub const SLEEP_AFTER_STEPS: u32 = 100;
 pub const WAKE_FRICTION_NODES: usize = 30;
 /// Force on a sleeping run's end tolerated beyond its friction, N.
 pub const WAKE_FORCE_TOLERANCE_N: f64 = 0.01;
+/// Force on a sleeping run's end that wakes it whatever it settled in, N (a
+/// resting cable's own stress at a run's end stays within a few tenths of
+/// this).
+pub const WAKE_ABSOLUTE_FORCE_N: f64 = 0.5;
 /// Steps a sleeping run's end waits, after it first meets awake cable, before
 /// it takes the force on it as its reference: the neighbours settle first
 /// against the newly held node (only their speed can wake it meanwhile).
@@ -879,7 +883,8 @@ impl World {
     /// exerts on it has changed, since it settled, by more than the static
     /// friction of the whole run (at most [`WAKE_FRICTION_NODES`] nodes) plus
     /// [`WAKE_FORCE_TOLERANCE_N`], or its upward part by more than the node's
-    /// weight (it is being peeled off).
+    /// weight (it is being peeled off), or when the force exceeds
+    /// [`WAKE_ABSOLUTE_FORCE_N`] at all.
     ///
     /// The change, not the force itself: a run falls asleep in equilibrium, and
     /// the elastic stress a resting cable keeps (a bend held by friction further
@@ -921,7 +926,10 @@ impl World {
                     }
                 };
                 let lifted = change.dot(&up) > weight;
-                let pushed = change.norm() > mu * weight * held + WAKE_FORCE_TOLERANCE_N;
+                // Whatever the reference, a pull this hard is no resting stress
+                // (also while the reference is still being waited for).
+                let pushed = change.norm() > mu * weight * held + WAKE_FORCE_TOLERANCE_N
+                    || f.norm() > WAKE_ABSOLUTE_FORCE_N;
                 if moving || lifted || pushed {
                     if self.sleep.asleep[e] {
                         self.sleep.wakes[if lifted {

@@ -257,5 +257,23 @@ fn devices_keep_their_contracts() {
     );
     rig.arm.reset_protective_stop().expect("reset");
     assert!(rig.arm.stream_pose(&(base * over)).is_ok());
+    // Still pressed into the board, the arm backs out when commanded away
+    // without tripping again.
+    let stopped_at = cell.snapshot().tcp_in_board.translation.z;
+    for _ in 0..250 {
+        let _ = rig.arm.stream_pose(&(base * over));
+        let t = rig.clock.now_s() + 0.002;
+        rig.clock.advance_to(t).expect("advance");
+        assert_ne!(
+            rig.arm.state().expect("state").mode,
+            ArmMode::ProtectiveStop,
+            "the arm stopped again while backing out of the board"
+        );
+    }
+    let backed_out = cell.snapshot().tcp_in_board.translation.z;
+    assert!(
+        backed_out > stopped_at + 0.01,
+        "the arm did not back out: z {stopped_at} m -> {backed_out} m"
+    );
     let _: Arc<dyn cablebt_hw::Clock> = rig.clock.clone();
 }
