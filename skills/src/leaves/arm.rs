@@ -79,6 +79,26 @@ impl Streamer {
 
     /// [`Streamer::settle`] with the tolerance and timeout from the leaf's
     /// `tolerance_m` and `settle_timeout_s` ports.
+    /// One tick of a timed path: while the path lasts, advances and streams
+    /// `path(progress, time)` (time clamped to the duration); then settles on
+    /// the last target within the leaf's tolerance ports.
+    fn follow(
+        &mut self,
+        ctx: &mut LeafCtx<'_>,
+        path: impl FnOnce(f64, f64) -> Isometry3<f64>,
+    ) -> Result<NodeStatus, LeafError> {
+        let streaming = self.t_s < self.duration_s || self.t_s == 0.0;
+        let p = self.advance(ctx.dt_s);
+        if streaming {
+            let t = self.t_s.min(self.duration_s);
+            self.stream(ctx, path(p, t))?;
+        }
+        if streaming || p < 1.0 {
+            return Ok(NodeStatus::Running);
+        }
+        self.settle_from_ports(ctx)
+    }
+
     fn settle_from_ports(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         let tolerance_m: f64 = ctx.input("tolerance_m")?;
         let settle_timeout_s: f64 = ctx.input("settle_timeout_s")?;
@@ -236,19 +256,11 @@ impl Leaf for MoveLine {
         let Some(r) = self.run.as_mut() else {
             return Ok(NodeStatus::Failure);
         };
-        let streaming = r.s.t_s < r.s.duration_s || r.s.t_s == 0.0;
-        let p = r.s.advance(ctx.dt_s);
-        if streaming {
-            let t = r.s.t_s.min(r.s.duration_s);
+        let out = r.s.follow(ctx, |p, t| {
             let side = r.wiggle * (2.0 * std::f64::consts::PI * r.wiggle_hz * t).sin();
             let pos = r.start.translation.vector + r.delta * p + side;
-            let target = Isometry3::from_parts(Translation3::from(pos), r.start.rotation);
-            r.s.stream(ctx, target)?;
-        }
-        if streaming || p < 1.0 {
-            return Ok(NodeStatus::Running);
-        }
-        let out = r.s.settle_from_ports(ctx);
+            Isometry3::from_parts(Translation3::from(pos), r.start.rotation)
+        });
         if !matches!(out, Ok(NodeStatus::Running)) {
             self.run = None;
         }
@@ -308,9 +320,7 @@ impl Leaf for MoveArc {
         let Some(r) = self.run.as_mut() else {
             return Ok(NodeStatus::Failure);
         };
-        let streaming = r.s.t_s < r.s.duration_s || r.s.t_s == 0.0;
-        let p = r.s.advance(ctx.dt_s);
-        if streaming {
+        let out = r.s.follow(ctx, |p, _| {
             let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r.angle * p);
             let pos = r.center + turn * (r.start.translation.vector - r.center);
             let rot = if r.rotate_tool {
@@ -318,12 +328,8 @@ impl Leaf for MoveArc {
             } else {
                 r.start.rotation
             };
-            r.s.stream(ctx, Isometry3::from_parts(Translation3::from(pos), rot))?;
-        }
-        if streaming || p < 1.0 {
-            return Ok(NodeStatus::Running);
-        }
-        let out = r.s.settle_from_ports(ctx);
+            Isometry3::from_parts(Translation3::from(pos), rot)
+        });
         if !matches!(out, Ok(NodeStatus::Running)) {
             self.run = None;
         }

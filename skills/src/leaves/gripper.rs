@@ -95,19 +95,27 @@ impl CloseUntilGripForce {
     }
 }
 
-impl Leaf for CloseUntilGripForce {
-    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
-        let out = self.step(ctx);
-        if out.is_err() {
-            stop_gripper(ctx, self.op.take());
-        }
-        out
-    }
+/// The gripper leaves that drive one operation: a failed step or a halt stops
+/// the fingers and drops the operation.
+macro_rules! gripper_operation_leaf {
+    ($leaf:ty) => {
+        impl Leaf for $leaf {
+            fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+                let out = self.step(ctx);
+                if out.is_err() {
+                    stop_gripper(ctx, self.op.take());
+                }
+                out
+            }
 
-    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
-        stop_gripper(ctx, self.op.take());
-    }
+            fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
+                stop_gripper(ctx, self.op.take());
+            }
+        }
+    };
 }
+
+gripper_operation_leaf!(CloseUntilGripForce);
 
 /// Opens slowly until the grip force GelSight measures falls below `force_n`,
 /// then stops the fingers (the cable stays loosely between them).
@@ -152,19 +160,7 @@ impl OpenUntilGripForce {
     }
 }
 
-impl Leaf for OpenUntilGripForce {
-    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
-        let out = self.step(ctx);
-        if out.is_err() {
-            stop_gripper(ctx, self.op.take());
-        }
-        out
-    }
-
-    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
-        stop_gripper(ctx, self.op.take());
-    }
-}
+gripper_operation_leaf!(OpenUntilGripForce);
 
 /// Moves the fingers to a width (no force control).
 #[derive(Default)]
