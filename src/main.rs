@@ -460,7 +460,7 @@ fn run(args: RunArgs) -> Result<()> {
 
 fn sim_render(board: &Path, seed: u64, out: &Path) -> Result<()> {
     let task = read_task(board)?;
-    let report = cablebt_sim::render::render_scene(&task, seed, out)
+    let report = cablebt_sim::sensors::render::render_scene(&task, seed, out)
         .with_context(|| format!("rendering {} into {}", board.display(), out.display()))?;
     println!(
         "{}: {} points without the cable, {} with it (slack {:.3} m)",

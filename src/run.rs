@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use cablebt_core::Task;
-use cablebt_sim::referee::{TaskVerdict, judge_task};
+use cablebt_sim::judging::referee::{TaskVerdict, judge_task};
 
 use crate::config::ControlConfig;
 use crate::error::ApiError;

@@ -8,8 +8,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 
 use nalgebra::{Point3, Vector3};
 
+use cablebt_sim::physics::world::{SimConfig, World, WorldSetup, straight_nodes};
 use cablebt_sim::scenario::{cable_segment_count, reference_task};
-use cablebt_sim::world::{SimConfig, World, WorldSetup, straight_nodes};
 use cablebt_sim::{Scenario, SimCell};
 
 fn step_resting(c: &mut Criterion) {

@@ -7,7 +7,7 @@
 use nalgebra::{Point3, Vector3};
 
 use cablebt_sim::bench::thread_cpu_s;
-use cablebt_sim::world::{SimConfig, World, WorldSetup, straight_nodes};
+use cablebt_sim::physics::world::{SimConfig, World, WorldSetup, straight_nodes};
 
 fn main() {
     let arg = |i: usize, default: usize| {

@@ -34,9 +34,9 @@ use cablebt_core::frames::base_from_board;
 use cablebt_hw::{ArmMode, OpState, Operation};
 
 use crate::cell::SimCell;
+use crate::physics::world::SimConfig;
 use crate::scenario::cable_segment_length_m;
 use crate::snapshot::Scenario;
-use crate::world::SimConfig;
 
 /// Simulated time between two camera captures in the bench, s (the cell's
 /// perception takes a cloud when it parses the board and between primitives,

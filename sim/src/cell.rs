@@ -25,13 +25,13 @@ use cablebt_hw::{
     TactileState, TactileStateSource, Twist, Wrench,
 };
 
-use crate::cable::RodParams;
-use crate::camera::{CameraScene, KinectModel};
-use crate::contacts::Friction;
-use crate::gelsight::GelSightStream;
+use crate::physics::cable::RodParams;
+use crate::physics::contacts::Friction;
+use crate::physics::world::{SimConfig, World, WorldSetup, tcp_down_at};
 use crate::scenario::{Stream, stream};
+use crate::sensors::camera::{CameraScene, KinectModel};
+use crate::sensors::gelsight::GelSightStream;
 use crate::snapshot::{Scenario, WorldSnapshot};
-use crate::world::{SimConfig, World, WorldSetup, tcp_down_at};
 
 /// Where the TCP waits at the start, in B: above the board's near middle,
 /// pointing down, 0.25 m up.

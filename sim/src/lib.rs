@@ -1,21 +1,12 @@
 #![doc = include_str!("../README.md")]
 
-pub mod arm;
 pub mod bench;
-pub mod cable;
-pub mod camera;
 pub mod cell;
-pub mod contacts;
-pub mod gelsight;
-pub mod goal;
-pub mod gripper;
-pub mod ply;
-pub mod referee;
-pub mod render;
+pub mod judging;
+pub mod physics;
 pub mod scenario;
+pub mod sensors;
 pub mod snapshot;
-pub mod statics;
-pub mod world;
 
 pub use cell::{GroundTruthTouch, SimCell};
 pub use snapshot::{

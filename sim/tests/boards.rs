@@ -12,9 +12,9 @@ use cablebt_core::{
 };
 use cablebt_sim::Scenario;
 use cablebt_sim::WorldSnapshot;
-use cablebt_sim::camera::fixture_solids;
-use cablebt_sim::goal::{GoalLayout, goal_layout};
-use cablebt_sim::referee::Referee;
+use cablebt_sim::judging::goal::{GoalLayout, goal_layout};
+use cablebt_sim::judging::referee::Referee;
+use cablebt_sim::sensors::camera::fixture_solids;
 use nalgebra::{Isometry3, Point2};
 
 fn board_files() -> Vec<PathBuf> {
@@ -248,8 +248,8 @@ fn every_board_has_a_goal_layout_clear_of_the_fixtures_that_the_referee_accepts(
 fn render_scene_writes_a_board_scene() {
     let (name, task) = boards().remove(0);
     let dir = std::env::temp_dir().join(format!("cablebt-boards-render-{}", std::process::id()));
-    let report =
-        cablebt_sim::render::render_scene(&task, 7, &dir).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let report = cablebt_sim::sensors::render::render_scene(&task, 7, &dir)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
     for path in [
         &report.empty_ply,
         &report.goal_ply,

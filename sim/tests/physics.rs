@@ -8,7 +8,7 @@ use nalgebra::{Point3, Vector3};
 
 use cablebt_core::{FixtureType, Pose2D, spec};
 use cablebt_sim::PlacedFixture;
-use cablebt_sim::world::{Holder, World, WorldSetup, straight_nodes, tcp_down_at};
+use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes, tcp_down_at};
 
 /// Tip deflection of a clamped horizontal overhang under its own weight
 /// matches Euler-Bernoulli, `q L^4 / (8 EI)`, within 10 %.

@@ -7,8 +7,8 @@
 
 use nalgebra::{Point3, Vector3};
 
+use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes};
 use cablebt_sim::scenario::reference_task;
-use cablebt_sim::world::{Holder, World, WorldSetup, straight_nodes};
 use cablebt_sim::{Scenario, SimCell};
 
 fn wakes(world: &World) -> u64 {

@@ -19,7 +19,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
 
 use cablebt_sim::PadContact;
-use cablebt_sim::gelsight::GelSight;
+use cablebt_sim::sensors::gelsight::GelSight;
 use cablebt_tactile::{CableLoad, TactilePipeline, calibrate_simulated};
 
 /// CPU time of the calling thread, ns.

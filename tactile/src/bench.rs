@@ -14,7 +14,7 @@ use rand_pcg::Pcg64;
 
 use cablebt_core::spec::tactile as spec;
 use cablebt_hw::{HwError, TactileFrame, TactileSensor};
-use cablebt_sim::gelsight::{GelSight, GelSightStream};
+use cablebt_sim::sensors::gelsight::{GelSight, GelSightStream};
 use cablebt_sim::{PadContact, PadContactPoint};
 
 use crate::TactileError;

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use cablebt_hw::TactileGroundTruth;
-use cablebt_sim::gelsight::GelSight;
+use cablebt_sim::sensors::gelsight::GelSight;
 use cablebt_tactile::{
     CableLoad, Calibration, TactileMeasurement, TactilePipeline, calibrate_simulated,
 };

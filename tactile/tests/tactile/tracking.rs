@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand::seq::index::sample;
 use rand_pcg::Pcg64;
 
-use cablebt_sim::gelsight::{GelSight, GelSightModel};
+use cablebt_sim::sensors::gelsight::{GelSight, GelSightModel};
 use cablebt_tactile::{CableLoad, TactilePipeline};
 
 use crate::harness::{calibration, direction_error_rad};

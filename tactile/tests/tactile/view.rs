@@ -2,7 +2,7 @@
 
 use nalgebra::Vector2;
 
-use cablebt_sim::gelsight::GelSight;
+use cablebt_sim::sensors::gelsight::GelSight;
 use cablebt_tactile::{CableLoad, Calibration, RgbImage, frame_paths, view_frames};
 
 use crate::harness::{calibration, temp_dir};

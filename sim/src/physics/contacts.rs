@@ -24,8 +24,8 @@ use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
 use parry3d_f64::shape::{Capsule, Cuboid, Shape};
 
-use crate::cable::Cable;
-use crate::statics::{Owner, Statics};
+use crate::physics::cable::Cable;
+use crate::physics::statics::{Owner, Statics};
 
 /// Which part of the cable a contact acts on.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -25,7 +25,7 @@ use cablebt_core::frames::board_from_fixture;
 use cablebt_core::spec;
 use cablebt_core::{FixtureType, WrapDirection};
 
-use crate::goal::taut_pivot_wraps;
+use crate::judging::goal::taut_pivot_wraps;
 use crate::snapshot::{PlacedFixture, Scenario, WorldSnapshot};
 
 /// What one operation was asked to do, as the referee judges it.
@@ -946,8 +946,8 @@ pub fn judge_task(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::goal::goal_layout;
-    use crate::goal::tests::{nominal_scenario, sample_task};
+    use crate::judging::goal::goal_layout;
+    use crate::judging::goal::tests::{nominal_scenario, sample_task};
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
     use std::f64::consts::PI;
 

@@ -3,10 +3,10 @@
 //! [`World::step`] advances `SimConfig::dt_s` (1 ms) of simulated time:
 //! 1. the arm and the gripper advance their own dynamics (the arm with the
 //!    wrench measured over the previous step);
-//! 2. contacts are detected once for the step ([`crate::contacts`]);
+//! 2. contacts are detected once for the step ([`crate::physics::contacts`]);
 //! 3. `SimConfig::substeps` XPBD substeps each predict, project bend-twist,
 //!    shear, stretch (direct), contacts with friction and the grip's friction,
-//!    then update velocities ([`crate::cable`]);
+//!    then update velocities ([`crate::physics::cable`]);
 //! 4. resting nodes fall asleep and are woken by force or proximity;
 //! 5. the wrench on the tool and the contact on the gel pad are summed up.
 //!
@@ -45,12 +45,12 @@ use rand_pcg::Pcg64;
 use cablebt_core::spec;
 use cablebt_hw::{ArmMode, Wrench};
 
-use crate::arm::ArmModel;
-use crate::cable::{Cable, Mobility, RodParams};
-use crate::contacts::{Body, Contact, Detector, FingerPoses, Friction, Other};
-use crate::gripper::GripperModel;
+use crate::physics::arm::ArmModel;
+use crate::physics::cable::{Cable, Mobility, RodParams};
+use crate::physics::contacts::{Body, Contact, Detector, FingerPoses, Friction, Other};
+use crate::physics::gripper::GripperModel;
+use crate::physics::statics::Statics;
 use crate::snapshot::{PadContact, PadContactPoint, PlacedFixture, WorldSnapshot};
-use crate::statics::Statics;
 
 /// Nodes slower than this may fall asleep, m/s.
 pub const SLEEP_SPEED_M_PER_S: f64 = 1e-3;
@@ -764,7 +764,7 @@ impl World {
             self.cable.solve_bend_twist(h);
             self.cable.solve_shear();
             self.cable.solve_stretch(h);
-            crate::contacts::solve(
+            crate::physics::contacts::solve(
                 &mut self.cable,
                 &mut contacts,
                 Some(&fingers_b),
@@ -986,7 +986,7 @@ impl World {
             && p.awake
         {
             let shell = p.shell_in_board();
-            for (centre, half) in crate::contacts::plug_boxes() {
+            for (centre, half) in crate::physics::contacts::plug_boxes() {
                 let pose = shell * Translation3::from(centre);
                 zones.push(
                     Cuboid::new(half)

@@ -4,9 +4,9 @@
 //! writes, into one directory:
 //! - `empty.ply`: a Kinect capture of the board and fixtures, no cable, no plug;
 //! - `goal.ply`: a capture with the cable routed as the goal
-//!   ([`crate::goal::goal_layout`]) and the plug inserted;
+//!   ([`crate::judging::goal::goal_layout`]) and the plug inserted;
 //! - `scene.json`: the calibrated camera pose and the two clouds' names
-//!   ([`crate::ply::SceneFile`]);
+//!   ([`crate::sensors::ply::SceneFile`]);
 //! - `top_view.png`: an orthographic top view of the goal scene rendered from
 //!   the geometry (0.5 mm a pixel), shaded by height, outlined, with every
 //!   fixture's id written beside it.
@@ -21,12 +21,12 @@ use nalgebra::{Isometry3, Point2, Translation3, UnitQuaternion, Vector3};
 use cablebt_core::Task;
 use cablebt_core::spec;
 
-use crate::camera::{
+use crate::judging::goal::{GoalError, goal_layout};
+use crate::scenario::{Stream, stream};
+use crate::sensors::camera::{
     CameraScene, DepthImage, KinectModel, Projection, dynamic_solids, static_solids,
 };
-use crate::goal::{GoalError, goal_layout};
-use crate::ply::{ColouredPoints, PlyError, SceneFile, write_ply};
-use crate::scenario::{Stream, stream};
+use crate::sensors::ply::{ColouredPoints, PlyError, SceneFile, write_ply};
 use crate::snapshot::Scenario;
 
 /// Why a scene could not be rendered.
@@ -359,8 +359,8 @@ fn glyph(c: char) -> [u8; 7] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::goal::tests::{nominal_scenario, sample_task};
-    use crate::ply::read_ply;
+    use crate::judging::goal::tests::{nominal_scenario, sample_task};
+    use crate::sensors::ply::read_ply;
 
     #[test]
     fn render_writes_both_clouds_the_scene_file_and_a_png() {
@@ -370,7 +370,7 @@ mod tests {
         let empty = read_ply(&report.empty_ply).unwrap();
         let goal = read_ply(&report.goal_ply).unwrap();
         assert_eq!(empty.points_m.len(), report.empty_points);
-        let white = |pts: &crate::ply::ColouredPoints| {
+        let white = |pts: &crate::sensors::ply::ColouredPoints| {
             pts.colours
                 .iter()
                 .filter(|c| c.iter().all(|&v| v > 215))

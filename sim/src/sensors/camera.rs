@@ -923,7 +923,7 @@ mod tests {
         }
         assert!(hits > 5_000, "only {hits} hits");
     }
-    use crate::goal::tests::nominal_scenario;
+    use crate::judging::goal::tests::nominal_scenario;
     use cablebt_core::{Fixture, Pose2D, Task, WrapDirection};
     use rand::SeedableRng;
 
@@ -1168,7 +1168,7 @@ mod timing {
         )))
         .unwrap();
         let scenario = Scenario::draw(&task, 1);
-        let goal = crate::goal::goal_layout(&scenario).unwrap();
+        let goal = crate::judging::goal::goal_layout(&scenario).unwrap();
         let scene = CameraScene {
             cable_centreline_in_board_m: Some(goal.centreline_in_board_m.clone()),
             plug_shell_in_board: Some(goal.plug_shell_in_board),

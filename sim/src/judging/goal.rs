@@ -1116,7 +1116,7 @@ fn solve_angle(length: impl Fn(f64) -> f64, target: f64) -> Option<f64> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::camera::{Solid, fixture_solids};
+    use crate::sensors::camera::{Solid, fixture_solids};
     use cablebt_core::{Fixture, Pose2D, Task, WrapDirection};
 
     pub(crate) fn nominal_scenario(task: Task) -> Scenario {
