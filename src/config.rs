@@ -57,11 +57,12 @@ impl Backend {
         match self {
             Backend::Mock {} => Ok(MockRig::cell_like().rig()),
             Backend::Sim { board, seed, touch } => {
-                let board =
-                    crate::task_file::read_task_file(board).map_err(|e| ApiError::Config {
+                let board = cablebt_core::taskfile::read_task_file(board).map_err(|e| {
+                    ApiError::Config {
                         field: "backend.board",
                         problem: e.to_string(),
-                    })?;
+                    }
+                })?;
                 Ok(crate::simulation::SimulatedCell::new(&board, *seed, *touch)?.rig)
             }
         }

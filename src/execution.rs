@@ -529,7 +529,7 @@ mod tests {
     fn example_plan() -> Plan {
         let skills = SkillSet::standard().unwrap();
         let task =
-            crate::task_file::parse_task_json(include_str!("../examples/task.json")).unwrap();
+            cablebt_core::taskfile::parse_task_json(include_str!("../examples/task.json")).unwrap();
         skills.plan(&task).unwrap()
     }
 

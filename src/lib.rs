@@ -7,7 +7,7 @@
 //! # Layout
 //! - [`server::run`]: the server as a library function (listener, config,
 //!   shutdown future); the `cablebt` binary is a thin command line around it and
-//!   around [`task_file`] and [`plan`].
+//!   around [`plan`], reading task files with [`cablebt_core::taskfile`].
 //! - [`plan`]: validation ([`cablebt_core::validate_task`]) and assembly
 //!   ([`cablebt_skills::assemble`]) of a task into a tree.
 //! - [`execution`]: the [`execution::Cell`] (one execution at a time) and each
@@ -34,7 +34,6 @@ pub mod run;
 pub mod server;
 mod service;
 pub mod simulation;
-pub mod task_file;
 
 pub use config::{Backend, ControlConfig, ServerConfig};
 pub use error::{ApiError, ErrorKind};

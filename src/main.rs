@@ -6,9 +6,9 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use cablebt::plan::SkillSet;
-use cablebt::task_file::{TaskFileError, read_task_file};
 use cablebt::{ApiError, ServerConfig};
 use cablebt_core::ValidationError;
+use cablebt_core::taskfile::read_task_file;
 use clap::{Parser, Subcommand, ValueEnum};
 
 /// A behaviour-tree skill server for tactile cable routing and assembly.
@@ -258,13 +258,7 @@ fn listing(heading: &str, errors: &[ValidationError]) -> String {
 
 /// Reads, validates and assembles a task file.
 fn plan_file(path: &Path) -> Result<(SkillSet, cablebt::plan::Plan, usize)> {
-    let task = match read_task_file(path) {
-        Ok(task) => task,
-        Err(TaskFileError::Invalid { errors, .. }) => {
-            bail!(listing(&format!("{} is invalid", path.display()), &errors))
-        }
-        Err(e) => return Err(e.into()),
-    };
+    let task = read_task_file(path)?;
     let skills = SkillSet::standard().context("loading the tree library")?;
     match skills.plan(&task) {
         Ok(plan) => Ok((skills, plan, task.route.len())),
@@ -326,15 +320,9 @@ fn serve(listen: SocketAddr, config_path: Option<&Path>) -> Result<()> {
     })
 }
 
-/// Reads a task file, listing its problems by field path when it is invalid.
+/// Reads a task file; a malformed one is refused naming the field.
 fn read_task(path: &Path) -> Result<cablebt_core::Task> {
-    match read_task_file(path) {
-        Ok(task) => Ok(task),
-        Err(TaskFileError::Invalid { errors, .. }) => {
-            bail!(listing(&format!("{} is invalid", path.display()), &errors))
-        }
-        Err(e) => Err(e.into()),
-    }
+    Ok(read_task_file(path)?)
 }
 
 struct RunArgs {

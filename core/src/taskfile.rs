@@ -264,9 +264,16 @@ fn fixture_from_value(value: &Value, path: &str) -> Result<Fixture, TaskFileErro
         )?,
         None => None,
     };
+    // A message field: proto3 has no default pose to fall back on, and a
+    // fixture silently placed at the board's corner is worse than an error.
     let pose = match fields.get("pose", "pose")? {
         Some((v, p)) => pose_from_value(v, &p)?,
-        None => Pose2D::default(),
+        None => {
+            return Err(TaskFileError::field(
+                &format!("{path}.pose"),
+                "missing: every fixture needs a pose",
+            ));
+        }
     };
     let wrap = match fields.get("wrap", "wrap")? {
         Some((v, p)) => enum_value(
@@ -412,7 +419,7 @@ mod tests {
     #[test]
     fn accepts_proto_field_names_and_unspecified_values() {
         let task = parse_task_json(
-            r#"{"board_id":"x","route":[{"id":"a","type":"FIXTURE_TYPE_UNSPECIFIED","wrap":0}]}"#,
+            r#"{"board_id":"x","route":[{"id":"a","type":"FIXTURE_TYPE_UNSPECIFIED","wrap":0,"pose":{}}]}"#,
         )
         .unwrap();
         assert_eq!(task.board_id, "x");
@@ -429,7 +436,8 @@ mod tests {
 
     #[test]
     fn errors_name_the_field() {
-        let (f, p) = field_of(r#"{"route":[{"id":"a"},{"id":"b","pose":{"x":0,"yaw":"left"}}]}"#);
+        let (f, p) =
+            field_of(r#"{"route":[{"id":"a","pose":{}},{"id":"b","pose":{"x":0,"yaw":"left"}}]}"#);
         assert_eq!(f, "route[1].pose.yaw");
         assert!(p.contains("\"left\""), "{p}");
         let (f, _) = field_of(r#"{"route":[{"id":"a","type":"PEG"}]}"#);
@@ -445,6 +453,17 @@ mod tests {
         assert_eq!(f, "route[0].pose");
         let (f, _) = field_of(r#"[1]"#);
         assert_eq!(f, "(task)");
+    }
+
+    #[test]
+    fn a_fixture_without_a_pose_is_refused_by_name() {
+        let (f, p) = field_of(
+            r#"{"route":[{"id":"s","type":"START","pose":{}},{"id":"p","type":"PIVOT"}]}"#,
+        );
+        assert_eq!(f, "route[1].pose");
+        assert!(p.contains("missing"), "{p}");
+        let (f, _) = field_of(r#"{"route":[{"id":"s","type":"START","pose":null}]}"#);
+        assert_eq!(f, "route[0].pose");
     }
 
     #[test]

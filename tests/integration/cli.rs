@@ -151,10 +151,11 @@ async fn serve_listens_and_answers_health_checks() {
     );
 }
 
-/// The core crate's own reader of task files (used by the simulator) and the
-/// API's pbjson mapping read every shipped task the same.
+/// Every shipped task file reads through the one task-file reader and survives
+/// the trip to the wire and back unchanged (the file format and the API carry
+/// the same task).
 #[test]
-fn both_task_file_readers_agree_on_every_shipped_task() {
+fn every_shipped_task_reads_and_round_trips_through_the_wire() {
     let mut files = vec![repo("examples/task.json")];
     if let Ok(entries) = std::fs::read_dir(repo("boards")) {
         files.extend(
@@ -164,20 +165,13 @@ fn both_task_file_readers_agree_on_every_shipped_task() {
                 .filter(|p| p.extension().is_some_and(|x| x == "json")),
         );
     }
+    assert!(files.len() >= 7, "{files:?}");
     for file in files {
-        let text = std::fs::read_to_string(&file).unwrap();
-        let Ok(by_core) = cablebt_core::taskfile::parse_task_json(&text) else {
-            // Not a task file (a board may hold scenes too); the API reader
-            // must refuse it as well.
-            assert!(
-                cablebt::task_file::parse_task_json(&text).is_err(),
-                "{} reads as a task only through pbjson",
-                file.display()
-            );
-            continue;
-        };
-        let by_api = cablebt::task_file::parse_task_json(&text)
+        let task = cablebt_core::taskfile::read_task_file(&file)
             .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-        assert_eq!(by_api, by_core, "{} reads differently", file.display());
+        let wire = cablebt::convert::task_to_proto(&task);
+        let back = cablebt::convert::task_from_proto(&wire)
+            .unwrap_or_else(|e| panic!("{}: {e:?}", file.display()));
+        assert_eq!(back, task, "{} changes on the wire", file.display());
     }
 }

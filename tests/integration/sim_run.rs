@@ -5,8 +5,8 @@ use cablebt::ControlConfig;
 use cablebt::events::EventKind;
 use cablebt::run::{SimRunOptions, run_on_sim};
 use cablebt::simulation::TouchSource;
-use cablebt::task_file::read_task_file;
 use cablebt_core::FixtureType;
+use cablebt_core::taskfile::read_task_file;
 
 fn example_task() -> cablebt_core::Task {
     read_task_file(std::path::Path::new(concat!(
