@@ -8,6 +8,8 @@
 //! - [`server::run`]: the server as a library function (listener, config,
 //!   shutdown future); the `cablebt` binary is a thin command line around it and
 //!   around [`plan`], reading task files with [`cablebt_core::taskfile`].
+//! - [`bench`]: benchmark trials on every core, their reports, shards and
+//!   merging.
 //! - [`plan`]: validation ([`cablebt_core::validate_task`]) and assembly
 //!   ([`cablebt_skills::assemble`]) of a task into a tree.
 //! - [`execution`]: the [`execution::Cell`] (one execution at a time) and each
@@ -23,6 +25,7 @@
 //!   GelSight frames.
 //! - [`error`]: [`error::ApiError`] with the kind the edge maps to a status code.
 
+pub mod bench;
 pub mod config;
 mod control;
 pub mod convert;
