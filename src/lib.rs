@@ -23,6 +23,7 @@
 //!   simulator's referee (the `cablebt run` command).
 //! - [`simulation`]: the simulated cell as a rig backend, with perception on its
 //!   GelSight frames.
+//! - [`tick_cost`]: the tree runtime's own cost a tick, device calls excluded.
 //! - [`error`]: [`error::ApiError`] with the kind the edge maps to a status code.
 
 pub mod bench;
@@ -37,6 +38,7 @@ pub mod run;
 pub mod server;
 mod service;
 pub mod simulation;
+pub mod tick_cost;
 
 pub use config::{Backend, ControlConfig, ServerConfig};
 pub use error::{ApiError, ErrorKind};

@@ -133,6 +133,26 @@ enum BenchCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// The behaviour-tree runtime's own cost: a task's whole tree ticked on the
+    /// simulated cell, each tick's time less the time inside device calls
+    /// (p50, p99, max).
+    Tick {
+        /// The task file.
+        #[arg(default_value = "examples/task.json")]
+        task: PathBuf,
+        /// The trial's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Control loop rate, Hz.
+        #[arg(long, default_value_t = 250.0)]
+        rate_hz: f64,
+        /// Stops after this much simulated time, s.
+        #[arg(long, default_value_t = 300.0)]
+        max_sim_s: f64,
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -225,6 +245,16 @@ fn main() -> ExitCode {
                     json,
                 },
         } => bench_sim(board.as_deref(), seed, sim_seconds, runs, json.as_deref()),
+        Command::Bench {
+            command:
+                BenchCommand::Tick {
+                    task,
+                    seed,
+                    rate_hz,
+                    max_sim_s,
+                    json,
+                },
+        } => bench_tick(&task, seed, rate_hz, max_sim_s, json.as_deref()),
         Command::Tactile {
             command:
                 TactileCommand::View {
@@ -479,6 +509,55 @@ fn default_bench_board() -> Result<PathBuf> {
         "no board in {} has 6 fixtures between START and CONNECTOR; pass --board",
         dir.display()
     )
+}
+
+fn bench_tick(
+    path: &Path,
+    seed: u64,
+    rate_hz: f64,
+    max_sim_s: f64,
+    json: Option<&Path>,
+) -> Result<()> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        bail!("--rate-hz must be a positive number, not {rate_hz}");
+    }
+    if !(max_sim_s.is_finite() && max_sim_s > 0.0) {
+        bail!("--max-sim-s must be a positive number, not {max_sim_s}");
+    }
+    let task = read_task(path)?;
+    let progress = indicatif::ProgressBar::new_spinner();
+    progress.set_message(format!("ticking {} at {rate_hz} Hz", path.display()));
+    progress.enable_steady_tick(std::time::Duration::from_millis(200));
+    let cost = cablebt::tick_cost::measure(
+        &task,
+        &task,
+        seed,
+        cablebt::simulation::TouchSource::Perception,
+        rate_hz,
+        max_sim_s,
+    )?;
+    progress.finish_and_clear();
+    println!(
+        "bench tick: {} ({} nodes), seed {seed}: {} ticks over {:.1} s simulated, tree ended {}",
+        path.display(),
+        cost.nodes,
+        cost.ticks,
+        cost.sim_time_s,
+        cost.status
+    );
+    println!(
+        "  tick cost without device calls: p50 {:.2} us, p99 {:.2} us, max {:.1} us (target p99 < 10 us)",
+        cost.p50_us, cost.p99_us, cost.max_us
+    );
+    println!(
+        "  device calls a tick: median {} taking {:.1} us",
+        cost.median_device_calls, cost.median_device_us
+    );
+    if let Some(out) = json {
+        std::fs::write(out, serde_json::to_string_pretty(&cost)?)
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    Ok(())
 }
 
 fn bench_sim(

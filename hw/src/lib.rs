@@ -10,6 +10,7 @@ mod types;
 pub mod faults;
 pub mod limits;
 pub mod mock;
+pub mod timing;
 
 pub use call::{ArmCall, Call, GripperCall};
 pub use devices::{Arm, Camera, Clock, Gripper, TactileSensor, TactileStateSource};
