@@ -123,6 +123,21 @@ pub mod cable {
     pub const COLOUR: [u8; 3] = [240, 240, 240];
     /// Longest rod segment the simulator may use, m.
     pub const MAX_SEGMENT_M: f64 = 0.007;
+    /// Nominal yield curvature: a bend tighter than this takes a partial
+    /// permanent set (with hardening beyond it), 1/m.
+    pub const YIELD_CURVATURE_NOMINAL_PER_M: f64 = 100.0;
+    /// Range the yield curvature is drawn from per trial, 1/m.
+    pub const YIELD_CURVATURE_RANGE_PER_M: (f64, f64) = (50.0, 150.0);
+    /// Springback check: the free end is wrapped this far round a pivot shaft, rad
+    /// (165 degrees).
+    pub const SPRINGBACK_CHECK_WRAP_RAD: f64 = 165.0 * std::f64::consts::PI / 180.0;
+    /// Springback check: centreline curvature of the wrap round the shaft, 1/m.
+    pub const SPRINGBACK_CHECK_CURVATURE_PER_M: f64 = 125.0;
+    /// Springback check: time after letting go at which the kept turn is read, s.
+    pub const SPRINGBACK_CHECK_AFTER_S: f64 = 3.0;
+    /// Springback check: the fraction of the turn a nominal cable keeps lies in
+    /// this range.
+    pub const SPRINGBACK_CHECK_KEPT_FRACTION: (f64, f64) = (0.05, 0.40);
 }
 
 /// The USB-A plug at the cable's free end.
@@ -340,10 +355,19 @@ pub mod sim_model {
     /// twist, s (choice: the first bending mode of a 0.1 m overhang, about 8 Hz, is
     /// damped at about a quarter of critical).
     pub const CABLE_BEND_DAMPING_S: f64 = 0.01;
-    /// Curvature up to which the cable bends elastically; beyond it the cable
-    /// takes a permanent set (perfectly plastic), 1/m (choice: bends tighter
-    /// than a 0.1 m radius leave a memory, as a USB cable's copper strands do).
-    pub const CABLE_YIELD_CURVATURE_PER_M: f64 = 10.0;
+    /// Linear kinematic hardening of the cable's set: the hardening modulus as
+    /// a fraction of the elastic stiffness (EI for bend, GJ for twist) (choice:
+    /// kinematic, as annealed copper strands show a Bauschinger effect; 0.2
+    /// makes a bend held at 125 1/m keep (1 - y / 125) / 1.2 of itself, 17 % at
+    /// the nominal yield and 50 % at the lowest drawn one, as the spec's check
+    /// asks).
+    pub const CABLE_HARDENING_OVER_STIFFNESS: f64 = 0.2;
+    /// Twist yields at this many times the drawn yield curvature, as a twist
+    /// rate in rad/m (choice: von Mises on a homogeneous round section, where
+    /// the outer fibre yields in torsion at `E / (sqrt 3 G)` times the bending
+    /// yield curvature, and GJ = 0.75 EI with J = 2 I gives G = 0.375 E: 1.54).
+    /// Bend and twist share one yield surface (an ellipsoid in moments).
+    pub const CABLE_TWIST_YIELD_OVER_BEND: f64 = 1.54;
     /// Damping of the cable's and plug's absolute motion (air, internal losses), 1/s.
     pub const AIR_DAMPING_PER_S: f64 = 0.5;
     /// Radial stiffness of the cable pinched between flat fingers, N/m (choice:

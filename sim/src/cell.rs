@@ -94,7 +94,8 @@ pub fn setup_from_scenario(scenario: &Scenario, config: SimConfig) -> WorldSetup
         first_d1: Vector3::z(),
         clamped: scenario.start_fixture().is_some(),
         plug: true,
-        params: RodParams::cable(c.bending_stiffness_nm2, c.torsional_stiffness_nm2),
+        params: RodParams::cable(c.bending_stiffness_nm2, c.torsional_stiffness_nm2)
+            .with_yield_curvature(c.yield_curvature_per_m),
         friction: Friction {
             board: c.friction_board,
             fixture: c.friction_fixture,

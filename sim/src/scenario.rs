@@ -86,6 +86,9 @@ pub enum Stream {
     CameraCapture = 7,
     /// Tactile image noise during the trial (drawn by the GelSight model).
     Tactile = 8,
+    /// The cable's yield curvature (its own stream, so adding it left every
+    /// other draw as it was).
+    CableYield = 9,
 }
 
 /// The random stream for one kind of draw of the trial with `seed`.
@@ -107,7 +110,10 @@ impl Scenario {
         let fixtures = place_fixtures(&task.route, &mut stream(seed, Stream::Placement));
         let (board_from_camera_true, board_from_camera_calibrated) =
             draw_camera(&mut stream(seed, Stream::Camera));
-        let cable = draw_cable(&mut stream(seed, Stream::Cable));
+        let mut cable = draw_cable(&mut stream(seed, Stream::Cable));
+        cable.yield_curvature_per_m = stream(seed, Stream::CableYield).random_range(
+            spec::cable::YIELD_CURVATURE_RANGE_PER_M.0..=spec::cable::YIELD_CURVATURE_RANGE_PER_M.1,
+        );
         let gripper_force_error = stream(seed, Stream::Gripper).random_range(
             -spec::gripper::FORCE_ERROR_FRACTION..=spec::gripper::FORCE_ERROR_FRACTION,
         );
@@ -189,6 +195,7 @@ fn draw_cable(rng: &mut Pcg64) -> CableParams {
         friction_board: uniform(spec::cable::FRICTION_BOARD_RANGE),
         friction_fixture: uniform(spec::cable::FRICTION_FIXTURE_RANGE),
         friction_finger: uniform(spec::cable::FRICTION_FINGER_RANGE),
+        yield_curvature_per_m: spec::cable::YIELD_CURVATURE_NOMINAL_PER_M,
     }
 }
 

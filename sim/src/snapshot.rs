@@ -39,6 +39,13 @@ pub struct CableParams {
     pub friction_fixture: f64,
     /// Coulomb friction coefficient against the gel pad and finger.
     pub friction_finger: f64,
+    /// Curvature beyond which a bend takes a partial permanent set, 1/m.
+    #[serde(default = "nominal_yield_curvature_per_m")]
+    pub yield_curvature_per_m: f64,
+}
+
+fn nominal_yield_curvature_per_m() -> f64 {
+    cablebt_core::spec::cable::YIELD_CURVATURE_NOMINAL_PER_M
 }
 
 /// One contact element on the gel pad, in the pad frame P (see `cablebt-hw`).

@@ -1141,6 +1141,7 @@ pub(crate) mod tests {
                 friction_board: 0.4,
                 friction_fixture: 0.3,
                 friction_finger: 1.0,
+                yield_curvature_per_m: cablebt_core::spec::cable::YIELD_CURVATURE_NOMINAL_PER_M,
             },
             board_from_camera_true: cablebt_core::frames::board_from_camera_nominal(),
             board_from_camera_calibrated: cablebt_core::frames::board_from_camera_nominal(),
