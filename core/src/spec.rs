@@ -357,17 +357,21 @@ pub mod sim_model {
     pub const CABLE_BEND_DAMPING_S: f64 = 0.01;
     /// Linear kinematic hardening of the cable's set: the hardening modulus as
     /// a fraction of the elastic stiffness (EI for bend, GJ for twist) (choice:
-    /// kinematic, as annealed copper strands show a Bauschinger effect; 0.2
-    /// makes a bend held at 125 1/m keep (1 - y / 125) / 1.2 of itself, 17 % at
-    /// the nominal yield and 50 % at the lowest drawn one, as the spec's check
-    /// asks).
-    pub const CABLE_HARDENING_OVER_STIFFNESS: f64 = 0.2;
+    /// kinematic, as annealed copper strands show a Bauschinger effect; 0.1
+    /// makes a bend held at a curvature `k` above the yield `y` keep
+    /// `(1 - y / k) / 1.1` of itself when let go, which puts the spec's
+    /// springback check (`sim/tests/cable.rs`) inside its ranges).
+    pub const CABLE_HARDENING_OVER_STIFFNESS: f64 = 0.1;
     /// Twist yields at this many times the drawn yield curvature, as a twist
     /// rate in rad/m (choice: von Mises on a homogeneous round section, where
     /// the outer fibre yields in torsion at `E / (sqrt 3 G)` times the bending
     /// yield curvature, and GJ = 0.75 EI with J = 2 I gives G = 0.375 E: 1.54).
     /// Bend and twist share one yield surface (an ellipsoid in moments).
     pub const CABLE_TWIST_YIELD_OVER_BEND: f64 = 1.54;
+    /// Static friction coefficient of the cable on itself and on its plug
+    /// (choice: the spec gives none; a PVC jacket on PVC or on the plug's
+    /// overmould, about the low end of the cable's friction on fixtures).
+    pub const CABLE_SELF_FRICTION: f64 = 0.3;
     /// Damping of the cable's and plug's absolute motion (air, internal losses), 1/s.
     pub const AIR_DAMPING_PER_S: f64 = 0.5;
     /// Radial stiffness of the cable pinched between flat fingers, N/m (choice:

@@ -4,6 +4,7 @@
 
 pub mod arm;
 pub mod cable;
+pub mod cable_contacts;
 pub mod contacts;
 pub mod gripper;
 pub mod plug;

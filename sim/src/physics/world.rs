@@ -47,6 +47,7 @@ use cablebt_hw::{ArmMode, Wrench};
 
 use crate::physics::arm::ArmModel;
 use crate::physics::cable::{Cable, Mobility, RodParams};
+use crate::physics::cable_contacts::CableContacts;
 use crate::physics::contacts::{Body, Contact, Detector, FingerPoses, Friction, Other};
 use crate::physics::gripper::GripperModel;
 use crate::physics::statics::Statics;
@@ -247,6 +248,8 @@ pub struct World {
     pub external_forces: Vec<(usize, Vector3<f64>)>,
     contacts: Vec<Contact>,
     detector: Detector,
+    /// The cable's contacts with itself and its plug.
+    pub cable_contacts: CableContacts,
     sleep: Sleep,
     pad_contact: PadContact,
     /// The external wrench on the tool over the last step, in B about the TCP.
@@ -350,6 +353,7 @@ impl World {
             external_forces: Vec::new(),
             contacts: Vec::new(),
             detector: Detector::new(),
+            cable_contacts: CableContacts::new(),
             sleep: Sleep {
                 asleep: vec![false; n],
                 force: vec![Vector3::zeros(); n],
@@ -645,6 +649,8 @@ impl World {
             dt,
             &mut contacts,
         );
+        self.cable_contacts
+            .detect(&self.cable, seg_awake, self.config.contact_margin_m, dt);
 
         for a in self.grip.accum.iter_mut() {
             *a = Vector3::zeros();
@@ -770,6 +776,7 @@ impl World {
                 Some(&fingers_b),
                 Some(&fingers_a),
             );
+            self.cable_contacts.solve(&mut self.cable);
             self.cable.update_velocities(h);
             if self.grip.active {
                 self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion);
