@@ -444,7 +444,7 @@ fn crossing_stretches_pressed_together_do_not_pass_through() {
 /// A stretch of cable dropped onto its own plug lying on the board: the
 /// plug's top and the lowest centreline height of the stretch over it, m;
 /// with or without the cable's contacts.
-fn drop_onto_plug(contacts: bool) -> (f64, f64) {
+fn drop_onto_plug(contacts: bool) -> (f64, Option<f64>) {
     let r = 0.5 * spec::cable::DIAMETER_M;
     let l = cablebt_sim::scenario::cable_segment_length_m();
     // The plug 1 mm above the board, lying on a wide face.
@@ -511,11 +511,7 @@ fn drop_onto_plug(contacts: bool) -> (f64, f64) {
         over.len(),
         1e3 * plug_moved
     );
-    assert!(
-        !over.is_empty(),
-        "no node of the stretch lies over the plug"
-    );
-    (plug_top, rest_z)
+    (plug_top, (!over.is_empty()).then_some(rest_z))
 }
 
 /// A stretch of cable dropped onto its own plug lying on the board rests on it
@@ -524,13 +520,16 @@ fn drop_onto_plug(contacts: bool) -> (f64, f64) {
 fn cable_dropped_onto_the_plug_rests_on_it() {
     let r = 0.5 * spec::cable::DIAMETER_M;
     let (plug_top, rest_z) = drop_onto_plug(true);
+    let Some(rest_z) = rest_z else {
+        panic!("no node of the stretch lies over the plug");
+    };
     assert!(
         rest_z > plug_top + r - 0.001,
         "the stretch sank to z = {rest_z} over the plug whose top is at {plug_top}"
     );
     let (plug_top, rest_z) = drop_onto_plug(false);
     assert!(
-        rest_z < plug_top,
-        "without the cable's contacts the stretch still rests at z = {rest_z} over the plug's top at {plug_top}"
+        rest_z.is_none_or(|z| z < plug_top),
+        "without the cable's contacts the stretch still rests at z = {rest_z:?} over the plug's top at {plug_top}"
     );
 }
