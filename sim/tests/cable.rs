@@ -445,7 +445,6 @@ fn crossing_stretches_pressed_together_do_not_pass_through() {
 /// plug's top and the lowest centreline height of the stretch over it, m;
 /// with or without the cable's contacts.
 fn drop_onto_plug(contacts: bool) -> (f64, Option<f64>) {
-    let r = 0.5 * spec::cable::DIAMETER_M;
     let l = cablebt_sim::scenario::cable_segment_length_m();
     // The plug 1 mm above the board, lying on a wide face.
     let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1] + 0.001;

@@ -162,9 +162,20 @@ impl CableContacts {
             return;
         }
         let r = cable.params.radius_m;
+        // One bound on the motion of every awake segment over the step
+        // (sleeping nodes do not move).
+        let mut fastest2: f64 = 0.0;
+        for (j, awake) in seg_awake.iter().enumerate().take(n_seg) {
+            if *awake {
+                fastest2 = fastest2
+                    .max(cable.v[j].norm_squared())
+                    .max(cable.v[j + 1].norm_squared());
+            }
+        }
+        let awake_grow = margin_m + fastest2.sqrt() * dt;
         let seg_box = |j: usize| {
             let (a, b) = (cable.x[j], cable.x[j + 1]);
-            let grow = margin_m + cable.v[j].norm().max(cable.v[j + 1].norm()) * dt;
+            let grow = if seg_awake[j] { awake_grow } else { margin_m };
             let m = r + grow;
             (
                 grow,
@@ -213,30 +224,44 @@ impl CableContacts {
             }
         }
         if awake_count > 0 {
-            self.sweep_segments(cable, r);
+            self.sweep_segments(cable, r, &(hi - lo));
         }
         if cable.plug.is_some() {
-            self.detect_plug(cable, seg_awake, plug_awake, margin_m, dt);
+            self.detect_plug(
+                cable,
+                seg_awake,
+                plug_awake,
+                margin_m,
+                awake_grow - margin_m,
+                dt,
+            );
         }
     }
 
     /// Sweep and prune along x over the candidates, then the closest points of
     /// each overlapping pair.
-    fn sweep_segments(&mut self, cable: &Cable, r: f64) {
+    fn sweep_segments(&mut self, cable: &Cable, r: f64, spread: &Vector3<f64>) {
+        // Sweep along the wider of x and y (the cable lies on the board), the
+        // other two axes tested per pair.
+        let (u, v, w) = if spread.x >= spread.y {
+            (0, 1, 2)
+        } else {
+            (1, 0, 2)
+        };
         self.candidates
-            .sort_unstable_by(|a, b| a.min.x.total_cmp(&b.min.x));
+            .sort_unstable_by(|a, b| a.min[u].total_cmp(&b.min[u]));
         let cands = &self.candidates;
         for (k, a) in cands.iter().enumerate() {
             for b in &cands[k + 1..] {
-                if b.min.x > a.max.x {
+                if b.min[u] > a.max[u] {
                     break;
                 }
                 if !(a.awake || b.awake)
                     || a.seg.abs_diff(b.seg) <= NEIGHBOUR_SKIP
-                    || b.min.y > a.max.y
-                    || b.max.y < a.min.y
-                    || b.min.z > a.max.z
-                    || b.max.z < a.min.z
+                    || b.min[v] > a.max[v]
+                    || b.max[v] < a.min[v]
+                    || b.min[w] > a.max[w]
+                    || b.max[w] < a.min[w]
                 {
                     continue;
                 }
@@ -278,6 +303,7 @@ impl CableContacts {
         seg_awake: &[bool],
         plug_awake: bool,
         margin_m: f64,
+        awake_motion: f64,
         dt: f64,
     ) {
         let Some(plug) = &cable.plug else { return };
@@ -295,10 +321,15 @@ impl CableContacts {
                     continue;
                 }
                 let (a, b) = (cable.x[j], cable.x[j + 1]);
-                let seg_m = cable.v[j].norm().max(cable.v[j + 1].norm()) * dt;
+                let seg_m = if seg_awake.get(j).copied().unwrap_or(false) {
+                    awake_motion
+                } else {
+                    0.0
+                };
                 // Bounding spheres first.
                 let mid = (a + b) * 0.5;
-                if (mid - box_centre).norm() > reach + 0.5 * (b - a).norm() + seg_m {
+                let within = reach + 0.5 * cable.params.segment_length_m * 1.01 + seg_m;
+                if (mid - box_centre).norm_squared() > within * within {
                     continue;
                 }
                 let capsule = Capsule::new(Point3::from(a), Point3::from(b), r);
