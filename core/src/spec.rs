@@ -305,12 +305,12 @@ pub mod referee {
     /// this horizontal distance of the shaft axis, m (the cap's radius: the region
     /// the cap covers).
     pub const PIVOT_ZONE_RADIUS_M: f64 = 0.012;
-    /// Pivot: the wrap may fall this short of the asked angle, rad (5 degrees).
-    pub const PIVOT_ANGLE_TOLERANCE_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
-    /// Whole task: a pivot holds when the cable wraps at least the goal layout's
-    /// wrap angle less this, rad (30 degrees) ...
-    pub const PIVOT_TASK_ANGLE_SLACK_RAD: f64 = 30.0 * std::f64::consts::PI / 180.0;
-    /// ... and never less than this, rad (15 degrees).
+    /// Pivot: the wrap may fall at most this short of the asked angle, rad (10
+    /// degrees), for an operation and for the whole task alike.
+    pub const PIVOT_ANGLE_TOLERANCE_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
+    /// Whole task: the angle asked of a pivot is the goal layout's taut wrap
+    /// (the least a routed cable wraps it); the wrap needed is never less than
+    /// this, rad (15 degrees), nor more than the taut wrap itself.
     pub const PIVOT_TASK_MIN_ANGLE_RAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
     /// Insert: how far a shell corner may stand outside the receptacle's walls
     /// and still count as inside (the physics' contact tolerance), m.
@@ -322,6 +322,29 @@ pub mod referee {
     /// over a solid part of the footprint no lower than the part's top plus the
     /// cable radius less this, m.
     pub const SNAG_HEIGHT_TOLERANCE_M: f64 = 0.001;
+    /// The fingers are clear of the cable and plug when they hold neither and
+    /// each finger box is at least this far from the cable's surface and from
+    /// the plug's shell and overmould, m. Operations and whole tasks are judged
+    /// only on such a state.
+    pub const FINGER_CLEARANCE_M: f64 = 0.005;
+    /// The history the simulator records for the referee: one snapshot every
+    /// this much simulated time, s (20 Hz; the spec asks at least 10 Hz).
+    pub const HISTORY_INTERVAL_S: f64 = 0.05;
+    /// ... and at most this many snapshots; when full, the older half is
+    /// thinned to every second snapshot, so recent ones stay at full rate and
+    /// memory stays bounded (about 3.5 kB a snapshot).
+    pub const HISTORY_CAPACITY: usize = 2048;
+    /// The runner's release before judging (a choice): the fingers open to at
+    /// least this width, m, ...
+    pub const RELEASE_OPENING_M: f64 = 0.04;
+    /// ... at this speed, m/s, ...
+    pub const RELEASE_OPENING_SPEED_M_PER_S: f64 = 0.05;
+    /// ... then the TCP rises this far, m, ...
+    pub const RELEASE_LIFT_M: f64 = 0.08;
+    /// ... at this speed, m/s, ...
+    pub const RELEASE_LIFT_SPEED_M_PER_S: f64 = 0.05;
+    /// ... and the world is left to settle this long before it is judged, s.
+    pub const RELEASE_SETTLE_S: f64 = 1.0;
     /// Mode D rather than B when the cable's closest approach to a fixture that
     /// never held exceeds this, m.
     pub const FAR_FROM_FIXTURE_M: f64 = 0.030;

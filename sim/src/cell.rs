@@ -25,6 +25,7 @@ use cablebt_hw::{
     TactileState, TactileStateSource, Twist, Wrench,
 };
 
+use crate::history::History;
 use crate::physics::cable::RodParams;
 use crate::physics::contacts::Friction;
 use crate::physics::world::{SimConfig, World, WorldSetup, tcp_down_at};
@@ -58,12 +59,15 @@ pub struct CellState {
     pub camera_captures: u64,
     /// GelSight frames synthesised so far.
     pub tactile_frames: u64,
+    /// The physical state recorded for the referee as the world steps.
+    pub history: History,
 }
 
 impl CellState {
     /// One physics step, then the tactile capture due in it.
     pub fn step(&mut self) {
         self.world.step();
+        self.history.record_if_due(&self.world);
         let now = self.world.time_s;
         let contact = self.world.pad_contact().clone();
         if self.tactile.capture_if_due(now, &contact) {
@@ -131,6 +135,8 @@ impl SimCell {
         world.time_s = 0.0;
         world.steps = 0;
         let kinect = KinectModel::new(&scenario);
+        let mut history = History::default();
+        history.record_if_due(&world);
         let state = CellState {
             world,
             tactile: GelSightStream::new(scenario.seed, 0.0),
@@ -138,6 +144,7 @@ impl SimCell {
             camera_rng: stream(scenario.seed, Stream::CameraCapture),
             camera_captures: 0,
             tactile_frames: 0,
+            history,
             scenario,
         };
         SimCell {
@@ -153,6 +160,11 @@ impl SimCell {
     /// The physical state now.
     pub fn snapshot(&self) -> WorldSnapshot {
         self.state.lock().world.snapshot()
+    }
+
+    /// The physical state recorded so far (see [`History`]), for the referee.
+    pub fn history(&self) -> History {
+        self.state.lock().history.clone()
     }
 
     /// The trial.

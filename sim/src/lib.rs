@@ -2,8 +2,10 @@
 
 pub mod bench;
 pub mod cell;
+pub mod history;
 pub mod judging;
 pub mod physics;
+pub mod release;
 pub mod scenario;
 pub mod sensors;
 pub mod snapshot;

@@ -1,0 +1,118 @@
+//! The end-of-run release a runner does before the referee judges: open the
+//! fingers, lift the TCP clear, let the world settle.
+//!
+//! This is physical motion through the rig's device traits like any other
+//! (it works on any [`Rig`], and steps the simulator only through its clock),
+//! so what the fingers drag or knock loose on the way out counts. The
+//! referee judges only a state after release with the fingers clear
+//! ([`crate::judging::referee::fingers_clear`]); this is how a runner (`cablebt
+//! run`, the benches) reaches one. The widths, speeds and times are choices in
+//! `spec::referee` (`RELEASE_*`).
+
+use nalgebra::{Translation3, Vector3};
+
+use cablebt_core::spec;
+use cablebt_hw::{ArmMode, HwError, Rig};
+
+/// Control period of the release's motion, s (the arm streams at 500 Hz).
+const TICK_S: f64 = 0.002;
+/// Longest wait for the fingers to open, s.
+const OPEN_TIMEOUT_S: f64 = 3.0;
+
+/// What the release did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReleaseReport {
+    /// The opening the fingers reached, m.
+    pub opened_to_m: f64,
+    /// How far the TCP was lifted, m (less than asked when the arm stopped).
+    pub lifted_m: f64,
+    /// The clock when the world had settled, s.
+    pub settled_at_s: f64,
+    /// What did not go as planned (a stop reset, a blocked lift), one line each.
+    pub notes: Vec<String>,
+}
+
+/// Opens the fingers to at least [`spec::referee::RELEASE_OPENING_M`] (20 mm
+/// wider than they are, if more), lifts the TCP by
+/// [`spec::referee::RELEASE_LIFT_M`] straight up, and lets the world settle
+/// for [`spec::referee::RELEASE_SETTLE_S`]. A protective stop is reset first;
+/// a lift the arm refuses ends early (noted). Errors only when the clock or
+/// the devices cannot be read.
+pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
+    let mut notes = Vec::new();
+    let arm = rig.arm.state()?;
+    match arm.mode {
+        ArmMode::ProtectiveStop => {
+            rig.arm.reset_protective_stop()?;
+            notes.push("the arm was in a protective stop: reset".to_owned());
+        }
+        ArmMode::ForceMode => {
+            if let Err(e) = rig.arm.end_force_mode() {
+                notes.push(format!("ending force mode: {e}"));
+            }
+        }
+        ArmMode::Idle | ArmMode::PoseStreaming => {}
+    }
+    let hold = rig.arm.state()?.tcp_in_base;
+
+    // Open the fingers, holding the arm where it is.
+    let width = rig.gripper.state()?.width_m;
+    let target = (width + 0.02)
+        .max(spec::referee::RELEASE_OPENING_M)
+        .min(spec::gripper::MAX_WIDTH_M);
+    let started = rig.clock.now_s();
+    match rig
+        .gripper
+        .release(target, spec::referee::RELEASE_OPENING_SPEED_M_PER_S)
+    {
+        Ok(op) => {
+            while !op.poll().is_done() && rig.clock.now_s() - started < OPEN_TIMEOUT_S {
+                if let Err(e) = rig.arm.stream_pose(&hold) {
+                    notes.push(format!("holding the arm while opening: {e}"));
+                    break;
+                }
+                tick(rig)?;
+            }
+            if !op.poll().is_done() {
+                notes.push(format!(
+                    "the fingers did not open within {OPEN_TIMEOUT_S} s"
+                ));
+            }
+        }
+        Err(e) => notes.push(format!("opening the fingers: {e}")),
+    }
+    let opened_to_m = rig.gripper.state()?.width_m;
+
+    // Lift straight up (R's z is B's z).
+    let lift = spec::referee::RELEASE_LIFT_M;
+    let steps = (lift / (spec::referee::RELEASE_LIFT_SPEED_M_PER_S * TICK_S)).ceil() as usize;
+    let mut lifted_m = 0.0;
+    for k in 1..=steps {
+        let dz = lift * k as f64 / steps as f64;
+        let target = Translation3::from(Vector3::z() * dz) * hold;
+        if let Err(e) = rig.arm.stream_pose(&target) {
+            notes.push(format!(
+                "the lift stopped after {:.1} mm: {e}",
+                lifted_m * 1e3
+            ));
+            break;
+        }
+        lifted_m = dz;
+        tick(rig)?;
+    }
+
+    // Settle.
+    let settle_until = rig.clock.now_s() + spec::referee::RELEASE_SETTLE_S;
+    rig.clock.advance_to(settle_until)?;
+    Ok(ReleaseReport {
+        opened_to_m,
+        lifted_m,
+        settled_at_s: rig.clock.now_s(),
+        notes,
+    })
+}
+
+fn tick(rig: &Rig) -> Result<(), HwError> {
+    let now = rig.clock.now_s();
+    rig.clock.advance_to(now + TICK_S)
+}
