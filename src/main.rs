@@ -441,19 +441,47 @@ fn run(args: RunArgs) -> Result<()> {
             .map(|r| format!(": {r}"))
             .unwrap_or_default()
     );
-    println!("referee (physical state only):");
+    match &outcome.release {
+        Ok(r) => println!(
+            "release: fingers opened to {:.1} mm, lifted {:.1} mm, settled at t = {:.2} s{}",
+            r.opened_to_m * 1e3,
+            r.lifted_m * 1e3,
+            r.settled_at_s,
+            if r.notes.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", r.notes.join("; "))
+            }
+        ),
+        Err(e) => println!("release: failed: {e}"),
+    }
+    println!(
+        "referee (physical state only, {} recorded snapshots):",
+        outcome.history_len
+    );
     for fixture in &outcome.verdict.per_fixture {
+        let held = fixture
+            .first_held_s
+            .map(|t| format!("held from t = {t:.2} s"))
+            .unwrap_or_else(|| "never held".into());
+        let at = fixture
+            .at_arc_m
+            .map(|s| format!(" at {s:.3} m"))
+            .unwrap_or_default();
         println!(
-            "  {:<12} {:<9} {}  {}",
+            "  {:<12} {:<9} {}{at:<10} {held:<22} {}",
             fixture.id,
             fixture.kind.name(),
-            if fixture.holds { "holds  " } else { "no     " },
+            if fixture.holds { "holds" } else { "no   " },
             fixture.detail
         );
     }
-    match &outcome.verdict.failure {
-        None => println!("task: SUCCESS"),
-        Some((mode, reason)) => println!("task: FAILED, mode {}: {reason}", mode.letter()),
+    match (&outcome.verdict.not_judged, &outcome.verdict.failure) {
+        (Some(why), _) => println!("task: NOT JUDGED: {why}"),
+        (None, None) => println!("task: SUCCESS"),
+        (None, Some((mode, reason))) => {
+            println!("task: FAILED, mode {}: {reason}", mode.letter())
+        }
     }
     Ok(())
 }

@@ -1,11 +1,15 @@
 //! Runs one task on the simulated cell, in this process, through the same cell and
 //! control loop the server uses, and has the simulator's referee judge the result
-//! from the physical state alone.
+//! from the physical state alone: when the tree has ended, the runner opens the
+//! fingers, lifts clear and lets the world settle (through the rig, like any other
+//! motion), and the referee judges that state with the history the simulator
+//! recorded during the run.
 
 use std::time::Duration;
 
 use cablebt_core::Task;
 use cablebt_sim::judging::referee::{TaskVerdict, judge_task};
+use cablebt_sim::release::{ReleaseReport, release_and_clear};
 
 use crate::config::ControlConfig;
 use crate::error::ApiError;
@@ -32,8 +36,13 @@ pub struct SimRunOptions {
 pub struct SimRunOutcome {
     /// The execution as it ended.
     pub execution: ExecutionSnapshot,
-    /// The referee's verdict on the final physical state.
+    /// The end-of-run release before judging, or why it could not be done.
+    pub release: Result<ReleaseReport, String>,
+    /// The referee's verdict on the physical state after the release, with the
+    /// run's recorded history.
     pub verdict: TaskVerdict,
+    /// Snapshots in the recorded history.
+    pub history_len: usize,
 }
 
 /// Runs `task` on a simulated cell built from `options`, calling `on_event` with
@@ -63,11 +72,17 @@ pub fn run_on_sim(
         }
     }
     cell.shutdown();
+    // The release is the runner's, through the same (limited) devices.
+    let release = release_and_clear(&cablebt_hw::limits::limit_rig(simulated.rig.clone()))
+        .map_err(|e| e.to_string());
     let scenario = simulated.sim.scenario();
     let final_state = simulated.sim.snapshot();
-    let verdict = judge_task(&scenario, &final_state, &[]);
+    let history = simulated.sim.history();
+    let verdict = judge_task(&scenario, &final_state, history.samples());
     Ok(SimRunOutcome {
         execution: execution.snapshot(),
+        release,
         verdict,
+        history_len: history.len(),
     })
 }

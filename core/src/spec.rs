@@ -334,9 +334,10 @@ pub mod referee {
     /// thinned to every second snapshot, so recent ones stay at full rate and
     /// memory stays bounded (about 3.5 kB a snapshot).
     pub const HISTORY_CAPACITY: usize = 2048;
-    /// The runner's release before judging (a choice): the fingers open to at
-    /// least this width, m, ...
-    pub const RELEASE_OPENING_M: f64 = 0.04;
+    /// The runner's release before judging (a choice): the fingers open this
+    /// much wider than they are, m (a small opening, so they do not sweep into
+    /// a fixture beside the grasp), ...
+    pub const RELEASE_OPENING_M: f64 = 0.01;
     /// ... at this speed, m/s, ...
     pub const RELEASE_OPENING_SPEED_M_PER_S: f64 = 0.05;
     /// ... then the TCP rises this far, m, ...

@@ -12,7 +12,7 @@
 use nalgebra::{Translation3, Vector3};
 
 use cablebt_core::spec;
-use cablebt_hw::{ArmMode, HwError, Rig};
+use cablebt_hw::{ArmMode, HwError, OpState, Rig};
 
 /// Control period of the release's motion, s (the arm streams at 500 Hz).
 const TICK_S: f64 = 0.002;
@@ -32,8 +32,8 @@ pub struct ReleaseReport {
     pub notes: Vec<String>,
 }
 
-/// Opens the fingers to at least [`spec::referee::RELEASE_OPENING_M`] (20 mm
-/// wider than they are, if more), lifts the TCP by
+/// Opens the fingers [`spec::referee::RELEASE_OPENING_M`] wider than they
+/// are, lifts the TCP by
 /// [`spec::referee::RELEASE_LIFT_M`] straight up, and lets the world settle
 /// for [`spec::referee::RELEASE_SETTLE_S`]. A protective stop is reset first;
 /// a lift the arm refuses ends early (noted). Errors only when the clock or
@@ -53,13 +53,10 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
         }
         ArmMode::Idle | ArmMode::PoseStreaming => {}
     }
-    let hold = rig.arm.state()?.tcp_in_base;
 
-    // Open the fingers, holding the arm where it is.
+    // Open the fingers a little; the arm keeps its last target.
     let width = rig.gripper.state()?.width_m;
-    let target = (width + 0.02)
-        .max(spec::referee::RELEASE_OPENING_M)
-        .min(spec::gripper::MAX_WIDTH_M);
+    let target = (width + spec::referee::RELEASE_OPENING_M).min(spec::gripper::MAX_WIDTH_M);
     let started = rig.clock.now_s();
     match rig
         .gripper
@@ -67,38 +64,52 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
     {
         Ok(op) => {
             while !op.poll().is_done() && rig.clock.now_s() - started < OPEN_TIMEOUT_S {
-                if let Err(e) = rig.arm.stream_pose(&hold) {
-                    notes.push(format!("holding the arm while opening: {e}"));
-                    break;
-                }
                 tick(rig)?;
             }
-            if !op.poll().is_done() {
-                notes.push(format!(
-                    "the fingers did not open within {OPEN_TIMEOUT_S} s"
-                ));
+            match op.poll() {
+                OpState::Succeeded => {}
+                OpState::Running => {
+                    notes.push(format!(
+                        "the fingers did not open within {OPEN_TIMEOUT_S} s"
+                    ));
+                }
+                other => notes.push(format!("opening the fingers: {other:?}")),
             }
         }
         Err(e) => notes.push(format!("opening the fingers: {e}")),
     }
     let opened_to_m = rig.gripper.state()?.width_m;
 
-    // Lift straight up (R's z is B's z).
+    // Lift straight up (R's z is B's z). A protective stop on the way is reset
+    // once (the arm backs out of a contact it is commanded away from).
     let lift = spec::referee::RELEASE_LIFT_M;
     let steps = (lift / (spec::referee::RELEASE_LIFT_SPEED_M_PER_S * TICK_S)).ceil() as usize;
+    let hold = rig.arm.state()?.tcp_in_base;
     let mut lifted_m = 0.0;
-    for k in 1..=steps {
+    let mut reset_done = false;
+    let mut k = 1;
+    while k <= steps {
         let dz = lift * k as f64 / steps as f64;
         let target = Translation3::from(Vector3::z() * dz) * hold;
         if let Err(e) = rig.arm.stream_pose(&target) {
+            if reset_done {
+                notes.push(format!(
+                    "the lift stopped after {:.1} mm: {e}",
+                    lifted_m * 1e3
+                ));
+                break;
+            }
             notes.push(format!(
-                "the lift stopped after {:.1} mm: {e}",
+                "the lift tripped a stop at {:.1} mm ({e}): reset",
                 lifted_m * 1e3
             ));
-            break;
+            rig.arm.reset_protective_stop()?;
+            reset_done = true;
+            continue;
         }
         lifted_m = dz;
         tick(rig)?;
+        k += 1;
     }
 
     // Settle.
