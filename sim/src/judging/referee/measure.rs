@@ -233,7 +233,12 @@ impl Referee {
                 Hold {
                     holds: deep && inside,
                     at_arc_m: (deep && inside).then_some(length),
-                    detail: if inside || depth < 0.0 {
+                    detail: if outside > spec::connector::RECEPTACLE_X_M {
+                        format!(
+                            "the shell is not at the receptacle ({:.0} mm outside its opening)",
+                            outside * 1e3
+                        )
+                    } else if inside || depth < 0.0 {
                         format!(
                             "the shell's tip is {:.1} mm deep in the receptacle, {:.0} mm needed",
                             depth * 1e3,
