@@ -417,6 +417,17 @@ fn body_point(cable: &Cable, body: &Body, n: &Vector3<f64>) -> (Vector3<f64>, Ve
     }
 }
 
+/// The gap of a contact with a static shape from the current positions,
+/// measured along its stored normal (negative: penetrating); `None` for a
+/// finger contact.
+pub fn static_gap(cable: &Cable, c: &Contact) -> Option<f64> {
+    let Other::Static(_) = c.other else {
+        return None;
+    };
+    let (p_now, _, _) = body_point(cable, &c.body, &c.normal_other);
+    Some(c.normal_other.dot(&(p_now - c.point_other)))
+}
+
 fn apply_to_body(cable: &mut Cable, body: &Body, impulse: &Vector3<f64>, at: &Vector3<f64>) {
     match *body {
         Body::Node(k) => cable.apply(k, impulse),

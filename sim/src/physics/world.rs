@@ -12,12 +12,21 @@
 //!
 //! # The grip
 //! While the gripper presses with grip force and the cable lies between the
-//! finger pads, the nodes inside the pinch are held only by friction: a static
-//! phase moves them rigidly with the fingers and compares the force the rest of
-//! the cable exerts on them (the constraints' reactions) with the static limit
-//! `mu_s * 2 * F_grip` (two pads); above it they slide, free in the pad plane
-//! with kinetic friction `mu_k * 2 * F_grip` shared among them, until the slip
-//! stops. Nodes enter and leave the pinch as the cable moves.
+//! finger pads, the nodes inside the pinch are held only by friction, per node
+//! and pad: each node's share `F / n` of the grip force presses it on each pad,
+//! its cone is `mu_s F / n` a pad. A sticking grip moves the nodes rigidly with
+//! the fingers (from where the closing fingers' contacts left them; nothing
+//! projects them onto the fingers' mid-plane) and sums the force the rest of the
+//! cable, their weight and static shapes exert on them into the resultant in the
+//! pad plane and the moment about the pad normal; the cones summed over the patch
+//! bound both (`mu_s 2 F`, `mu_s 2 F / n * sum |r_k|`) and the ellipse through
+//! the two is the limit surface. Beyond it the nodes slide, each against its own
+//! slip with kinetic friction `mu_k 2 F / n`, free in their planes between the
+//! pads, until the slip stops. A held node pushed into a static shape meets it
+//! with the arm's contact stiffness; the push reaches the fingers (wrench, pad
+//! traction) through the friction. Nodes enter and leave the pinch as the cable
+//! moves. The frames between pinched nodes follow them through shear (their
+//! twist is held while the grip sticks).
 //!
 //! # Sleeping
 //! A node slower than [`SLEEP_SPEED_M_PER_S`] for [`SLEEP_AFTER_STEPS`] steps
@@ -39,7 +48,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::contact;
-use parry3d_f64::shape::{Cuboid, Shape};
+use parry3d_f64::shape::{Cuboid, Cylinder, Shape};
 use rand_pcg::Pcg64;
 
 use cablebt_core::spec;
@@ -195,10 +204,24 @@ pub struct Grip {
     /// Per node: force it exerts on the fingers (both), averaged over the last step, N, in B.
     pub node_force_n: Vec<Vector3<f64>>,
     accum: Vec<Vector3<f64>>,
-    /// Slip of the cable through the fingers over the trial, m (along the pad plane).
+    /// Per node: the push of static shapes on a held (sticking) node this
+    /// substep, N (a penalty on the penetration the fingers drive it into).
+    penalty: Vec<Vector3<f64>>,
+    /// Slip of the cable through the fingers over the trial, m (mean over the
+    /// pinched nodes, along the pad plane).
     pub slip_m: f64,
-    /// Direction the cable slides relative to the fingers, in B.
-    pub slide_dir: Vector3<f64>,
+    /// Per node: the direction it slides relative to the fingers, in B (while
+    /// the grip slides).
+    pub slide_dir: Vec<Vector3<f64>>,
+    /// Per node: where it sat between the pads along T's y when it entered
+    /// the pinch, m (the contacts of the closing fingers placed it there; a
+    /// sliding node stays in that plane).
+    pub offset_m: Vec<f64>,
+    /// The resultant force (pad plane) and moment (about the pad normal, at the
+    /// patch's centre) the cable exerted on the fingers over the last step,
+    /// as fractions of the patch's static limits (the limit surface is the
+    /// unit circle of these two).
+    pub load_fraction: (f64, f64),
 }
 
 #[derive(Debug, Clone, Default)]
@@ -289,6 +312,27 @@ pub fn finger_poses(tcp_in_board: &Isometry3<f64>, width_m: f64) -> FingerPoses 
     }
 }
 
+/// The WSG-50's body (a box above the fingers) and the wrist (a cylinder
+/// along T's z above the body) for a TCP pose, as the camera draws them
+/// (`spec::gripper_geometry`): shapes and their poses in B.
+pub fn gripper_body(
+    tcp_in_board: &Isometry3<f64>,
+) -> (Cuboid, Isometry3<f64>, Cylinder, Isometry3<f64>) {
+    use spec::gripper_geometry::*;
+    let fz = FINGER_SIZE_M[2];
+    let [bx, by, bz] = BODY_SIZE_M;
+    let body = Cuboid::new(Vector3::new(0.5 * bx, 0.5 * by, 0.5 * bz));
+    let body_pose = tcp_in_board * Translation3::new(0.0, 0.0, -fz - 0.5 * bz);
+    // parry's cylinders run along their local y: turn y onto T's z.
+    let wrist = Cylinder::new(0.5 * WRIST_LENGTH_M, WRIST_RADIUS_M);
+    let wrist_pose = tcp_in_board
+        * Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, -fz - bz - 0.5 * WRIST_LENGTH_M),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+        );
+    (body, body_pose, wrist, wrist_pose)
+}
+
 /// Pad frame coordinates (P) of a point given in T.
 pub fn pad_coordinates(point_in_tcp: &Vector3<f64>) -> Vector2<f64> {
     Vector2::new(
@@ -342,8 +386,11 @@ impl World {
             gripper: GripperModel::new(setup.gripper_width_m, setup.gripper_force_error),
             grip: Grip {
                 member: vec![false; n],
+                slide_dir: vec![Vector3::zeros(); n],
+                offset_m: vec![0.0; n],
                 node_force_n: vec![Vector3::zeros(); n],
                 accum: vec![Vector3::zeros(); n],
+                penalty: vec![Vector3::zeros(); n],
                 ..Grip::default()
             },
             holders: Vec::new(),
@@ -471,10 +518,9 @@ impl World {
                 t.x.abs() <= h.x && t.z <= 0.0 && t.z >= -2.0 * h.z && t.y.abs() <= 2.0 * r
             };
             if inside && !self.grip.member[k] {
-                // Entering the pinch: onto the fingers' mid-plane.
-                let mut t = inv * Point3::from(self.cable.x[k]);
-                t.y = 0.0;
-                self.cable.x[k] = (tcp * t).coords;
+                // Entering the pinch where the closing fingers' contacts left it.
+                let t = inv * Point3::from(self.cable.x[k]);
+                self.grip.offset_m[k] = t.y;
                 if self.sleep.asleep[k] {
                     self.wake(k);
                 }
@@ -544,18 +590,19 @@ impl World {
             }
         }
         let any_holders = !self.holders.is_empty();
-        let sliding = self.grip.sliding;
         for (j, fixed) in q_fixed.iter_mut().enumerate() {
             let both_fixed = matches!(mobility[j], Mobility::Fixed)
                 && matches!(mobility[j + 1], Mobility::Fixed);
+            // The grip holds nodes, not frames: a frame between two pinched
+            // nodes follows them through shear, so the bending moment the cable
+            // brings into the grasp reaches the nodes (and the friction).
             *fixed = both_fixed && {
-                let gripped = member[j] && member[j + 1] && !sliding;
                 let sleeping = asleep[j] && asleep[j + 1];
                 let clamp_sleep = j == 0 && asleep.get(1).copied().unwrap_or(false);
                 let held = any_holders
                     && self.holders.iter().any(|h| h.node == j)
                     && self.holders.iter().any(|h| h.node == j + 1);
-                gripped || sleeping || clamp_sleep || held
+                sleeping || clamp_sleep || held
             };
         }
     }
@@ -735,19 +782,11 @@ impl World {
                 let mid = tcp_b.translation.vector;
                 for &k in &self.grip.members {
                     if self.grip.sliding {
-                        // Keep the pinched nodes on the fingers' mid-plane.
-                        let d = normal.dot(&(self.cable.x[k] - mid));
+                        // A sliding node stays in its plane between the pads.
+                        let d = normal.dot(&(self.cable.x[k] - mid)) - self.grip.offset_m[k];
                         self.cable.x[k] -= normal * d;
                     } else {
                         self.cable.x[k] = (pad_motion * Point3::from(self.cable.x[k])).coords;
-                    }
-                }
-                for &j in &self.grip.members {
-                    if j + 1 < self.cable.nodes()
-                        && self.grip.member[j + 1]
-                        && self.cable.q_fixed[j]
-                    {
-                        self.cable.q[j] = pad_motion.rotation * self.cable.q[j];
                     }
                 }
             }
@@ -763,6 +802,9 @@ impl World {
             }
             self.cable.solve_bend_twist(h);
             self.cable.solve_shear();
+            if self.grip.active && !self.grip.sliding {
+                self.grip_hold_twist(&pad_motion);
+            }
             self.cable.solve_stretch(h);
             crate::physics::contacts::solve(
                 &mut self.cable,
@@ -772,7 +814,7 @@ impl World {
             );
             self.cable.update_velocities(h);
             if self.grip.active {
-                self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion);
+                self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion, &contacts);
             }
             for (i, hd) in self.holders.iter().enumerate() {
                 holder_accum[i] += self.cable.reaction[hd.node] / (h * h);
@@ -810,8 +852,10 @@ impl World {
         self.steps += 1;
     }
 
-    /// Kinetic friction on sliding pinched nodes: a force `mu_k * 2 F / n` on
-    /// each, against the slide, applied before the constraints like any force.
+    /// Kinetic friction on sliding pinched nodes, per node and pad: a force
+    /// `mu_k * 2 F / n` on each (its share `F / n` of the grip force on each of
+    /// the two pads), against that node's own slide, applied before the
+    /// constraints like any force.
     fn grip_kinetic_friction(&mut self, h: f64) {
         let count = self.grip.members.len();
         if count == 0 {
@@ -819,61 +863,163 @@ impl World {
         }
         let mu_k = self.friction.finger * self.friction.kinetic_ratio;
         let per_node = mu_k * 2.0 * self.gripper.actual_force_n() / count as f64;
-        let impulse = -self.grip.slide_dir * (per_node * h * h);
         for &k in &self.grip.members {
+            let impulse = -self.grip.slide_dir[k] * (per_node * h * h);
             self.cable.apply(k, &impulse);
             // The fingers feel the opposite of the friction on the cable.
             self.grip.accum[k] -= impulse / (h * h);
         }
     }
 
-    /// After a substep: a sticking grip compares the force the cable exerts on
-    /// the pinched nodes with the static limit `mu_s * 2 F`; a sliding grip
-    /// sticks again once the cable no longer moves along the slide relative to
-    /// the fingers.
+    /// A sticking grip holds the twist of the frames between pinched nodes:
+    /// their turn about the cable's axis follows the fingers (the friction on
+    /// the two pads, at the cable's radius, holds far more twist than the
+    /// cable's torsional stiffness can bring).
+    fn grip_hold_twist(&mut self, pad_motion: &Isometry3<f64>) {
+        let n = self.cable.nodes();
+        for &j in &self.grip.members {
+            if j + 1 >= n || !self.grip.member[j + 1] || self.cable.q_fixed[j] {
+                continue;
+            }
+            let carried = pad_motion.rotation * self.cable.q_prev[j];
+            let d3 = crate::physics::cable::tangent_of(&self.cable.q[j]);
+            let twist = (self.cable.q[j] * carried.inverse()).scaled_axis().dot(&d3);
+            self.cable.q[j] = crate::physics::cable::rotate_by(&self.cable.q[j], &(-d3 * twist));
+        }
+    }
+
+    /// Static shapes pushing on sticking pinched nodes: the fingers drive them
+    /// into the shape, which pushes back with the arm's contact stiffness
+    /// ([`spec::sim_model::ARM_CONTACT_STIFFNESS_N_PER_M`]) on the penetration;
+    /// the push reaches the fingers through the grip's friction.
+    fn grip_static_penalty(&mut self, contacts: &[Contact]) {
+        let k_env = spec::sim_model::ARM_CONTACT_STIFFNESS_N_PER_M;
+        for &k in &self.grip.members {
+            self.grip.penalty[k] = Vector3::zeros();
+        }
+        let member = &self.grip.member;
+        for c in contacts {
+            let Other::Static(_) = c.other else { continue };
+            let shares: [(usize, f64); 2] = match c.body {
+                Body::Node(k) if member[k] => [(k, 1.0), (k, 0.0)],
+                Body::Segment { j, t } if member[j] && member[j + 1] => [(j, 1.0 - t), (j + 1, t)],
+                _ => continue,
+            };
+            let Some(gap) = crate::physics::contacts::static_gap(&self.cable, c) else {
+                continue;
+            };
+            if gap >= 0.0 {
+                continue;
+            }
+            let push = c.normal_other * (k_env * -gap);
+            for (k, share) in shares {
+                self.grip.penalty[k] += push * share;
+            }
+        }
+    }
+
+    /// After a substep. A sticking grip sums the force each pinched node exerts
+    /// on the fingers (the constraints' reactions, its weight, static shapes
+    /// pushing it) into the resultant in the pad plane and the moment about the
+    /// pad normal at the patch's centre, and compares them with the patch's
+    /// limit surface: every node's friction cone (`mu_s` times its share
+    /// `F / n` of the grip force, on each of the two pads) summed over the
+    /// patch gives the largest force `mu_s 2 F` and the largest moment
+    /// `mu_s 2 F / n * sum |r_k|`; the ellipse through both (Howe and Cutkosky
+    /// 1996) is the limit. Beyond it every node slides, each in the direction
+    /// the patch's rigid slip gives it (normal to the ellipse). A sliding grip
+    /// sticks again once the nodes no longer move along their slides relative
+    /// to the fingers.
     fn grip_after_substep(
         &mut self,
         h: f64,
         gravity: &Vector3<f64>,
         tcp: &Isometry3<f64>,
         pad_motion: &Isometry3<f64>,
+        contacts: &[Contact],
     ) {
-        let normal = tcp.rotation * Vector3::y();
-        let mut total = Vector3::zeros();
-        let mut slip_velocity = Vector3::zeros();
-        let mut count = 0.0;
-        for &k in &self.grip.members {
-            let m = 1.0 / self.cable.node_inv_mass;
-            let f = self.cable.reaction[k] / (h * h)
-                + if self.grip.sliding {
-                    Vector3::zeros()
-                } else {
-                    gravity * m
-                };
-            self.grip.accum[k] += f;
-            total += f;
-            let carried = (pad_motion * Point3::from(self.cable.x_prev[k])).coords;
-            slip_velocity += (self.cable.x[k] - carried) / h;
-            count += 1.0;
-        }
-        if count == 0.0 {
+        let count = self.grip.members.len();
+        if count == 0 {
             return;
         }
-        if self.grip.sliding {
-            let u = slip_velocity / count;
-            let u = u - normal * u.dot(&normal);
-            self.grip.slip_m += u.norm() * h;
-            if u.dot(&self.grip.slide_dir) <= 0.0 {
-                self.grip.sliding = false;
+        if !self.grip.sliding {
+            self.grip_static_penalty(contacts);
+        }
+        let normal = tcp.rotation * Vector3::y();
+        let in_plane = |v: Vector3<f64>| v - normal * v.dot(&normal);
+        let m = 1.0 / self.cable.node_inv_mass;
+        let centre = self
+            .grip
+            .members
+            .iter()
+            .map(|&k| self.cable.x[k])
+            .sum::<Vector3<f64>>()
+            / count as f64;
+        let mut total = Vector3::zeros();
+        let mut moment = 0.0;
+        let mut lever_sum = 0.0;
+        for &k in &self.grip.members {
+            let f = if self.grip.sliding {
+                self.cable.reaction[k] / (h * h)
             } else {
-                self.grip.slide_dir = u.normalize();
+                self.cable.reaction[k] / (h * h) + gravity * m + self.grip.penalty[k]
+            };
+            self.grip.accum[k] += f;
+            let r = in_plane(self.cable.x[k] - centre);
+            total += f;
+            moment += r.cross(&f).dot(&normal);
+            lever_sum += r.norm();
+        }
+        let per_node_limit =
+            self.friction.finger * 2.0 * self.gripper.actual_force_n() / count as f64;
+        if self.grip.sliding {
+            let mut power = 0.0;
+            let mut slip = 0.0;
+            for &k in &self.grip.members {
+                let carried = (pad_motion * Point3::from(self.cable.x_prev[k])).coords;
+                let u = in_plane((self.cable.x[k] - carried) / h);
+                power += u.dot(&self.grip.slide_dir[k]);
+                let speed = u.norm();
+                slip += speed * h / count as f64;
+                if speed > 1e-9 {
+                    self.grip.slide_dir[k] = u / speed;
+                }
+            }
+            self.grip.slip_m += slip;
+            if power <= 0.0 {
+                self.grip.sliding = false;
             }
         } else {
-            let tangential = total - normal * total.dot(&normal);
-            let limit = self.friction.finger * 2.0 * self.gripper.actual_force_n();
-            if tangential.norm() > limit {
+            let force_limit = per_node_limit * count as f64;
+            let moment_limit = per_node_limit * lever_sum;
+            let tangential = in_plane(total);
+            let f_frac = tangential.norm() / force_limit.max(1e-12);
+            let m_frac = if moment_limit > 1e-12 {
+                moment.abs() / moment_limit
+            } else {
+                0.0
+            };
+            self.grip.load_fraction = (f_frac, m_frac);
+            if f_frac * f_frac + m_frac * m_frac > 1.0 {
                 self.grip.sliding = true;
-                self.grip.slide_dir = tangential.normalize();
+                // The patch's rigid slip: velocity along the force, turning
+                // along the moment, weighted by the ellipse's normal.
+                let v = tangential / (force_limit * force_limit).max(1e-12);
+                let w = if moment_limit > 1e-12 {
+                    moment / (moment_limit * moment_limit)
+                } else {
+                    0.0
+                };
+                for &k in &self.grip.members {
+                    let r = in_plane(self.cable.x[k] - centre);
+                    let u = v + normal.cross(&r) * w;
+                    let norm = u.norm();
+                    self.grip.slide_dir[k] = if norm > 1e-15 {
+                        u / norm
+                    } else {
+                        tangential.normalize()
+                    };
+                }
             }
         }
     }
@@ -1183,17 +1329,24 @@ impl World {
                 }
             }
         }
-        // Fingers against rigid things.
+        // Fingers, gripper body and wrist against rigid things.
         let k_env = spec::sim_model::ARM_CONTACT_STIFFNESS_N_PER_M;
         let cuboid = Cuboid::new(fingers.half_extents);
+        let (body, body_pose, wrist, wrist_pose) = gripper_body(tcp);
+        let parts: [(&dyn Shape, Isometry3<f64>); 4] = [
+            (&cuboid, fingers.pose[0]),
+            (&cuboid, fingers.pose[1]),
+            (&body, body_pose),
+            (&wrist, wrist_pose),
+        ];
         let mut deepest: f64 = 0.0;
-        for pose in &fingers.pose {
-            let aabb = cuboid.compute_aabb(pose);
+        for (shape, pose) in parts {
+            let aabb = shape.compute_aabb(&pose);
             for s in &self.statics.shapes {
                 if !aabb.intersects(&s.aabb) {
                     continue;
                 }
-                if let Ok(Some(c)) = contact(pose, &cuboid, &s.pose, s.shape.as_ref(), 0.0)
+                if let Ok(Some(c)) = contact(&pose, shape, &s.pose, s.shape.as_ref(), 0.0)
                     && c.dist < 0.0
                 {
                     let f = c.normal2.into_inner() * (k_env * -c.dist);
