@@ -93,6 +93,12 @@ pub mod connector {
     pub const RECEPTACLE_Y_M: f64 = 0.0051;
     /// Receptacle depth, m.
     pub const RECEPTACLE_DEPTH_M: f64 = 0.012;
+    /// The contact tongue's section: along x (the opening's full length) and
+    /// along y, m. It fills the opening's -y side (USB-A is keyed).
+    pub const TONGUE_SECTION_M: [f64; 2] = [0.0125, 0.0018];
+    /// The tongue's top lies this far below the housing's top face; it runs
+    /// down to the receptacle's bottom, m.
+    pub const TONGUE_TOP_BELOW_FACE_M: f64 = 0.001;
     /// sRGB colour.
     pub const COLOUR: [u8; 3] = [40, 170, 70];
     /// Footprint aspect ratio seen by PCA.
@@ -141,6 +147,9 @@ pub mod plug {
     pub const CLEARANCE_X_M: f64 = 0.00025;
     /// Clearance a side along the receptacle's y, m.
     pub const CLEARANCE_Y_M: f64 = 0.00030;
+    /// The contact carrier fills the shell's half on this side of its y axis
+    /// (+1: the +y half); the other half is open for the receptacle's tongue.
+    pub const CARRIER_SIDE_Y: f64 = 1.0;
 }
 
 /// The UR5e arm.
@@ -352,6 +361,11 @@ pub mod sim_model {
     /// Bending stiffness of the joint between the cable and the plug's
     /// overmould (strain relief), N m/rad, about each axis; twist likewise.
     pub const PLUG_JOINT_STIFFNESS_NM_PER_RAD: f64 = 0.02;
+    /// Thickness of the sheet-metal wall closing the shell's open (-y) half,
+    /// m (choice). The spec's tongue spans the opening's whole length, so the
+    /// simulated wall passes it (it does not collide with the tongue) as a real
+    /// shell's wall passes beside a real, narrower tongue.
+    pub const PLUG_SHELL_WALL_M: f64 = 0.0003;
     /// Fraction of the plug's mass in its metal shell (the rest in the overmould).
     pub const PLUG_SHELL_MASS_FRACTION: f64 = 0.4;
     /// Stiffness of the arm's contact with rigid things (board, fixtures) through

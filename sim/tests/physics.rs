@@ -205,7 +205,8 @@ fn insertion(world: &World, connector: &PlacedFixture) -> (f64, bool) {
 }
 
 /// A plug hanging straight down on a short cable held above it, lowered onto
-/// the connector: it goes in when aligned, and jams on the housing's top face
+/// the connector the right way round (the keyed case is in `plug.rs`): it goes
+/// in when aligned, and jams on the housing's top face
 /// when 0.5 mm off across the 0.25 mm clearance, or turned 5 degrees.
 #[test]
 fn plug_enters_the_receptacle_only_when_aligned() {
@@ -228,9 +229,10 @@ fn plug_enters_the_receptacle_only_when_aligned() {
         let mut setup = WorldSetup::bare(nodes);
         setup.fixtures = vec![connector.clone()];
         setup.plug = true;
-        // The shell's width along the receptacle's x, turned by the test's yaw.
+        // The shell's width along the receptacle's x, turned by the test's
+        // yaw, its y (the last frame's d1) along F's y: the right way round.
         let yaw = connector.actual_pose.yaw + yaw_deg.to_radians();
-        setup.first_d1 = Vector3::new(yaw.sin(), -yaw.cos(), 0.0);
+        setup.first_d1 = Vector3::new(-yaw.sin(), yaw.cos(), 0.0);
         let mut world = World::new(setup);
         world.holders = vec![hold(&world, 0), hold(&world, 1)];
         press_down(&mut world, 0.01, 0.0, 5.0, 4000);

@@ -187,11 +187,13 @@ pub fn taut_pivot_wraps(scenario: &Scenario) -> Result<Vec<PivotWrap>, GoalError
 /// connector's x.
 pub fn inserted_plug_shell(connector: &PlacedFixture) -> Isometry3<f64> {
     let floor_z = spec::connector::HEIGHT_M - spec::connector::RECEPTACLE_DEPTH_M;
-    // Shell z = -B z, shell x = F x: a half turn about F's x.
+    // Shell z = -B z, shell y = F y (the contact carrier, in the shell's +y
+    // half, away from the tongue on the opening's -y side): a half turn about
+    // F's y.
     board_from_fixture(&connector.actual_pose)
         * Isometry3::from_parts(
             Translation3::new(0.0, 0.0, floor_z),
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), PI),
         )
 }
 

@@ -95,15 +95,28 @@ pub struct FingerPoses {
     pub half_extents: Vector3<f64>,
 }
 
-/// The plug's two boxes in S: (centre in S, half extents).
-pub fn plug_boxes() -> [(Vector3<f64>, Vector3<f64>); 2] {
+/// Index in [`plug_boxes`] of the wall closing the shell's open half: it
+/// passes a connector's tongue.
+pub const PLUG_WALL_BOX: usize = 1;
+
+/// The plug's collision boxes in S: (centre in S, half extents): the contact
+/// carrier filling the shell's +y half, the thin wall closing its open -y half
+/// ([`PLUG_WALL_BOX`]; the receptacle's tongue goes in between), the
+/// overmould.
+pub fn plug_boxes() -> [(Vector3<f64>, Vector3<f64>); 3] {
     use cablebt_core::spec::plug::*;
     let [sx, sy, sl] = SHELL_SIZE_M;
     let [ox, oy, ol] = OVERMOULD_SIZE_M;
+    let wall = cablebt_core::spec::sim_model::PLUG_SHELL_WALL_M;
+    let side = CARRIER_SIDE_Y.signum();
     [
         (
-            Vector3::new(0.0, 0.0, -0.5 * sl),
-            Vector3::new(0.5 * sx, 0.5 * sy, 0.5 * sl),
+            Vector3::new(0.0, side * 0.25 * sy, -0.5 * sl),
+            Vector3::new(0.5 * sx, 0.25 * sy, 0.5 * sl),
+        ),
+        (
+            Vector3::new(0.0, -side * (0.5 * sy - 0.5 * wall), -0.5 * sl),
+            Vector3::new(0.5 * sx, 0.5 * wall, 0.5 * sl),
         ),
         (
             Vector3::new(0.0, 0.0, -sl - 0.5 * ol),
@@ -332,13 +345,13 @@ impl Detector {
             }
             let shell = plug.shell_in_board();
             let m = margin_m + (plug.vel.norm() + plug.omega.norm() * 0.04) * dt;
-            for (centre, half) in plug_boxes() {
+            for (part, (centre, half)) in plug_boxes().into_iter().enumerate() {
                 let box_pose = shell * nalgebra::Translation3::from(centre);
                 let cuboid = Cuboid::new(half);
                 let aabb = cuboid.compute_aabb(&box_pose).loosened(m);
                 let query = |this: &mut Detector, index: usize, out: &mut Vec<Contact>| {
                     let s = &statics.shapes[index];
-                    if !aabb.intersects(&s.aabb) {
+                    if !aabb.intersects(&s.aabb) || (part == PLUG_WALL_BOX && s.is_tongue) {
                         return;
                     }
                     let pos12 = box_pose.inv_mul(&s.pose);

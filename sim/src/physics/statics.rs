@@ -8,7 +8,8 @@
 //!   cross-section carries the chamfer (the top 3 mm of the channel widen from
 //!   4.6 mm to 10 mm).
 //! - CONNECTOR: the housing as five boxes around the receptacle (two end walls,
-//!   two side walls, the floor under the 12 mm deep opening).
+//!   two side walls, the floor under the 12 mm deep opening) and the contact
+//!   tongue filling the opening's -y side up to 1 mm below the top face.
 //!
 //! The board is a 12 mm plate whose top is z = 0 over the board's footprint;
 //! beyond its edges the cable falls to the table, a wide slab at the plate's
@@ -48,6 +49,20 @@ pub struct StaticShape {
     pub owner: Owner,
     /// Whether it is the START clamp's box (the cable's first segment leaves it).
     pub is_clamp: bool,
+    /// Whether it is a connector's contact tongue (the plug's open shell half
+    /// takes it; only the contact carrier meets it).
+    pub is_tongue: bool,
+}
+
+/// What a fixture's shape is beyond its geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// A plain solid.
+    Solid,
+    /// The START clamp's box.
+    Clamp,
+    /// A connector's contact tongue.
+    Tongue,
 }
 
 impl std::fmt::Debug for StaticShape {
@@ -135,30 +150,30 @@ fn slot_wall(frame: &Isometry3<f64>, side: f64) -> Option<(SharedShape, Isometry
 }
 
 /// The shapes of one fixture in B.
-pub fn fixture_shapes(fixture: &PlacedFixture) -> Vec<(SharedShape, Isometry3<f64>, bool)> {
+pub fn fixture_shapes(fixture: &PlacedFixture) -> Vec<(SharedShape, Isometry3<f64>, Role)> {
     let frame = board_from_fixture(&fixture.actual_pose);
     let mut out = Vec::new();
     match fixture.kind {
         FixtureType::Start => {
             let [hx, hy, hz] = spec::start::HALF_EXTENTS_M;
             let (s, p) = cuboid_in(&frame, [0.0, 0.0, hz], [hx, hy, hz]);
-            out.push((s, p, true));
+            out.push((s, p, Role::Clamp));
         }
         FixtureType::Pivot => {
             use spec::pivot::*;
             let (s, p) = upright_cylinder(&frame, SHAFT_RADIUS_M, 0.0, SHAFT_HEIGHT_M);
-            out.push((s, p, false));
+            out.push((s, p, Role::Solid));
             let (s, p) = upright_cylinder(&frame, CAP_RADIUS_M, SHAFT_HEIGHT_M, CAP_TOP_M);
-            out.push((s, p, false));
+            out.push((s, p, Role::Solid));
         }
         FixtureType::Slot => {
             use spec::slot::*;
             let hz = 0.5 * FLOOR_Z_M;
             let (s, p) = cuboid_in(&frame, [0.0, 0.0, hz], [HALF_LENGTH_M, WALL_INNER_Y_M, hz]);
-            out.push((s, p, false));
+            out.push((s, p, Role::Solid));
             for side in [1.0, -1.0] {
                 if let Some((s, p)) = slot_wall(&frame, side) {
-                    out.push((s, p, false));
+                    out.push((s, p, Role::Solid));
                 }
             }
         }
@@ -179,8 +194,18 @@ pub fn fixture_shapes(fixture: &PlacedFixture) -> Vec<(SharedShape, Isometry3<f6
             ];
             for (c, h) in boxes {
                 let (s, p) = cuboid_in(&frame, c, h);
-                out.push((s, p, false));
+                out.push((s, p, Role::Solid));
             }
+            // The contact tongue along the opening's -y wall, from the floor
+            // up to just below the top face.
+            let [tx, ty] = TONGUE_SECTION_M;
+            let tongue_top = HEIGHT_M - TONGUE_TOP_BELOW_FACE_M;
+            let (s, p) = cuboid_in(
+                &frame,
+                [0.0, -ry + 0.5 * ty, 0.5 * (floor + tongue_top)],
+                [0.5 * tx, 0.5 * ty, 0.5 * (tongue_top - floor)],
+            );
+            out.push((s, p, Role::Tongue));
         }
     }
     out
@@ -200,6 +225,7 @@ impl Statics {
             pose: board_pose,
             owner: Owner::Board,
             is_clamp: false,
+            is_tongue: false,
         });
         // The table: a 10 m slab under the plate.
         let table_pose = Isometry3::translation(0.0, 0.0, -t - 0.5);
@@ -210,12 +236,13 @@ impl Statics {
             pose: table_pose,
             owner: Owner::Table,
             is_clamp: false,
+            is_tongue: false,
         });
         let mut fixture_sets = Vec::with_capacity(fixtures.len());
         for (index, fixture) in fixtures.iter().enumerate() {
             let first = shapes.len();
             let mut aabb = Aabb::new_invalid();
-            for (shape, pose, is_clamp) in fixture_shapes(fixture) {
+            for (shape, pose, role) in fixture_shapes(fixture) {
                 let b = shape.compute_aabb(&pose);
                 aabb.merge(&b);
                 shapes.push(StaticShape {
@@ -223,7 +250,8 @@ impl Statics {
                     pose,
                     aabb: b,
                     owner: Owner::Fixture(index),
-                    is_clamp,
+                    is_clamp: role == Role::Clamp,
+                    is_tongue: role == Role::Tongue,
                 });
             }
             fixture_sets.push(FixtureShapes {

@@ -1,0 +1,101 @@
+//! The plug: keyed in the receptacle, and graspable.
+//!
+//! Each test builds a small world of its own and prints what it measured.
+
+use nalgebra::{Point3, Vector3};
+
+use cablebt_core::{FixtureType, Pose2D, spec};
+use cablebt_sim::PlacedFixture;
+use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes};
+
+fn placed(kind: FixtureType, x: f64, y: f64, yaw: f64) -> PlacedFixture {
+    let pose = Pose2D { x, y, yaw };
+    PlacedFixture {
+        id: kind.name().to_lowercase(),
+        kind,
+        nominal_pose: pose,
+        actual_pose: pose,
+        wrap: None,
+    }
+}
+
+fn hold(world: &World, node: usize) -> Holder {
+    Holder {
+        node,
+        target_in_board_m: world.cable.x[node],
+        force_n: Vector3::zeros(),
+    }
+}
+
+/// A plug hanging straight down on a short cable above the connector, its
+/// shell's y along F's `y_sign` y; the cable's top two nodes held.
+fn hanging_plug(connector: &PlacedFixture, y_sign: f64) -> World {
+    let frame = cablebt_core::frames::board_from_fixture(&connector.actual_pose);
+    let segments = 6;
+    let [_, _, sl] = spec::plug::SHELL_SIZE_M;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    let tip_z = spec::connector::HEIGHT_M + 0.008;
+    let attach = frame * Point3::origin();
+    let attach = Point3::new(attach.x, attach.y, tip_z + sl + ol);
+    let l = cablebt_sim::scenario::cable_segment_length_m();
+    let top = attach + Vector3::z() * (segments as f64 * l);
+    let nodes = straight_nodes(top, -Vector3::z(), segments);
+    let mut setup = WorldSetup::bare(nodes);
+    setup.fixtures = vec![connector.clone()];
+    setup.plug = true;
+    let yaw = connector.actual_pose.yaw;
+    setup.first_d1 = Vector3::new(-yaw.sin(), yaw.cos(), 0.0) * y_sign;
+    let mut world = World::new(setup);
+    world.holders = vec![hold(&world, 0), hold(&world, 1)];
+    world
+}
+
+/// Lowers the holders at 10 mm/s until they feel more than `press_n` or have
+/// gone down `travel_m`, then lets the plug settle.
+fn press_down(world: &mut World, travel_m: f64, press_n: f64) {
+    let start = world.holders[0].target_in_board_m.z;
+    for _ in 0..4000 {
+        let push: f64 = world.holders.iter().map(|h| h.force_n.z).sum();
+        if push > press_n || start - world.holders[0].target_in_board_m.z >= travel_m {
+            break;
+        }
+        for h in world.holders.iter_mut() {
+            h.target_in_board_m.z -= 0.01 * world.config.dt_s;
+        }
+        world.step();
+    }
+    for _ in 0..300 {
+        world.step();
+    }
+}
+
+/// Depth of the shell's tip below the housing's top face, m.
+fn depth(world: &World, connector: &PlacedFixture) -> f64 {
+    let shell = world.snapshot().plug_shell_in_board;
+    let frame = cablebt_core::frames::board_from_fixture(&connector.actual_pose);
+    let tip_in_f = frame.inverse() * (shell * Point3::origin());
+    spec::connector::HEIGHT_M - tip_in_f.z
+}
+
+/// USB-A is keyed: the right way round (the contact carrier away from the
+/// tongue) the plug goes the receptacle's 12 mm deep; turned 180 degrees
+/// about its axis it stops on the tongue 1 mm in.
+#[test]
+fn the_plug_enters_only_the_right_way_round() {
+    let connector = placed(FixtureType::Connector, 0.30, 0.20, 0.3);
+    let full = spec::connector::RECEPTACLE_DEPTH_M;
+    let on_tongue = spec::connector::TONGUE_TOP_BELOW_FACE_M;
+    for (label, y_sign, expected) in [("right way", 1.0, full), ("flipped", -1.0, on_tongue)] {
+        let mut world = hanging_plug(&connector, y_sign);
+        press_down(&mut world, 0.030, 5.0);
+        let d = depth(&world, &connector);
+        let push: f64 = world.holders.iter().map(|h| h.force_n.z).sum();
+        println!(
+            "{label}: shell tip {d:.5} m deep (expected {expected:.4} m), holders pushed with {push:.2} N"
+        );
+        assert!(
+            (d - expected).abs() < 0.0003,
+            "{label}: the shell went {d} m deep, not {expected} m"
+        );
+    }
+}
