@@ -91,7 +91,12 @@ pub fn setup_from_scenario(scenario: &Scenario, config: SimConfig) -> WorldSetup
     WorldSetup {
         fixtures: scenario.fixtures.clone(),
         cable_nodes_in_board_m: nodes,
-        first_d1: Vector3::z(),
+        // The plug's y is the last frame's d1: up, or down when turned over.
+        first_d1: if scenario.plug_roll_flipped {
+            -Vector3::z()
+        } else {
+            Vector3::z()
+        },
         clamped: scenario.start_fixture().is_some(),
         plug: true,
         params: RodParams::cable(c.bending_stiffness_nm2, c.torsional_stiffness_nm2),

@@ -86,6 +86,8 @@ pub enum Stream {
     CameraCapture = 7,
     /// Tactile image noise during the trial (drawn by the GelSight model).
     Tactile = 8,
+    /// The plug's roll in the starting layout (which wide face it lies on).
+    PlugRoll = 16,
 }
 
 /// The random stream for one kind of draw of the trial with `seed`.
@@ -98,8 +100,8 @@ pub fn stream(seed: u64, which: Stream) -> Pcg64 {
 
 impl Scenario {
     /// Draws one trial of `task` with `seed`: fixture placement, camera
-    /// calibration error, cable properties, gripper force error and the cable's
-    /// starting layout. The same task and seed always give the same scenario.
+    /// calibration error, cable properties, gripper force error, the cable's
+    /// starting layout and the wide face the plug lies on. The same task and seed always give the same scenario.
     ///
     /// The task is taken as validated; a route entry without a fixture type is
     /// left out of the board (with a warning), since nothing physical stands for it.
@@ -113,6 +115,7 @@ impl Scenario {
         );
         let initial_centreline_in_board_m =
             draw_layout(&fixtures, &mut stream(seed, Stream::Layout));
+        let plug_roll_flipped = stream(seed, Stream::PlugRoll).random_bool(0.5);
         Scenario {
             task: task.clone(),
             seed,
@@ -122,6 +125,7 @@ impl Scenario {
             board_from_camera_calibrated,
             initial_centreline_in_board_m,
             gripper_force_error,
+            plug_roll_flipped,
         }
     }
 

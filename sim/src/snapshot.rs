@@ -108,4 +108,9 @@ pub struct Scenario {
     /// Gripper force error for this trial, a fraction of the command, in
     /// [-0.05, 0.05].
     pub gripper_force_error: f64,
+    /// Which wide face the plug lies on in the starting layout: false on its
+    /// -y face (the contact carrier's side up), true turned 180 degrees about
+    /// its axis, on the carrier's face.
+    #[serde(default)]
+    pub plug_roll_flipped: bool,
 }

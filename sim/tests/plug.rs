@@ -99,3 +99,41 @@ fn the_plug_enters_only_the_right_way_round() {
         );
     }
 }
+
+/// The plug's roll in the starting layout is drawn per trial from its own
+/// stream: over 20 seeds it lies on either wide face, and in the cell the
+/// shell's y points up or down accordingly.
+#[test]
+fn the_plug_lies_on_either_wide_face_by_seed() {
+    use cablebt_sim::scenario::reference_task;
+    use cablebt_sim::{Scenario, SimCell};
+    let task = reference_task();
+    let flipped: Vec<bool> = (1..=20)
+        .map(|seed| Scenario::draw(&task, seed).plug_roll_flipped)
+        .collect();
+    let count = flipped.iter().filter(|f| **f).count();
+    println!("plug turned over in {count} of 20 seeds: {flipped:?}");
+    assert!(
+        count > 0 && count < 20,
+        "the plug lay on the same face in all 20 seeds"
+    );
+    for seed in [
+        1 + flipped.iter().position(|f| !*f).unwrap_or(0) as u64,
+        1 + flipped.iter().position(|f| *f).unwrap_or(0) as u64,
+    ] {
+        let scenario = Scenario::draw(&task, seed);
+        let cell = SimCell::new(scenario.clone());
+        let shell = cell.snapshot().plug_shell_in_board;
+        let y_up = (shell.rotation * Vector3::y()).z;
+        println!(
+            "seed {seed}: flipped {}, shell y . B z = {y_up:.3}",
+            scenario.plug_roll_flipped
+        );
+        assert!(
+            (y_up > 0.9 && !scenario.plug_roll_flipped)
+                || (y_up < -0.9 && scenario.plug_roll_flipped),
+            "seed {seed}: the shell's y points {y_up} up, flipped {}",
+            scenario.plug_roll_flipped
+        );
+    }
+}

@@ -1148,6 +1148,7 @@ pub(crate) mod tests {
             board_from_camera_calibrated: cablebt_core::frames::board_from_camera_nominal(),
             initial_centreline_in_board_m: Vec::new(),
             gripper_force_error: 0.0,
+            plug_roll_flipped: false,
         }
     }
 
