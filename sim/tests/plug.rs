@@ -137,3 +137,86 @@ fn the_plug_lies_on_either_wide_face_by_seed() {
         );
     }
 }
+
+/// The fingers close across a plug lying on the board, on its overmould's
+/// width, and lift it: the plug rises with the fingers, held by friction, and
+/// the pad contact is the overmould's face over the pad, a wide rectangle.
+#[test]
+fn a_grasp_of_the_overmould_lifts_the_plug() {
+    use cablebt_sim::physics::world::tcp_down_at;
+    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
+    let segments = 8;
+    let nodes = straight_nodes(Point3::new(0.2, 0.2, axis_z), Vector3::x(), segments);
+    let end = nodes[segments];
+    let mut setup = WorldSetup::bare(nodes);
+    setup.plug = true;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    // Over the overmould's centre, the finger tips 1 mm above the board.
+    let centre_x = end.x + 0.5 * ol;
+    setup.tcp_in_board = tcp_down_at(Vector3::new(centre_x, end.y, 0.001));
+    setup.gripper_width_m = 0.030;
+    let mut world = World::new(setup);
+    for _ in 0..300 {
+        world.step();
+    }
+    let z0 = world.snapshot().plug_shell_in_board.translation.vector.z;
+    let (op, done) = cablebt_hw::Operation::new();
+    world.gripper.start_grasp(10.0, 0.05, done);
+    for _ in 0..1000 {
+        world.step();
+        if op.poll().is_done() {
+            break;
+        }
+    }
+    assert_eq!(
+        op.poll(),
+        cablebt_hw::OpState::Succeeded,
+        "the grasp never took hold"
+    );
+    let width = world.gripper.width_m;
+    let mut tcp = world.arm.physical_tcp_in_board();
+    for step in 0..2000 {
+        if step < 1500 {
+            tcp.translation.vector.z += 0.02 * world.config.dt_s;
+        }
+        world.arm.stream(tcp);
+        world.step();
+    }
+    let z1 = world.snapshot().plug_shell_in_board.translation.vector.z;
+    let lift = world.arm.physical_tcp_in_board().translation.vector.z - 0.001;
+    let pad = world.pad_contact();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in &pad.points {
+        x0 = x0.min(p.position_in_pad_m.x);
+        x1 = x1.max(p.position_in_pad_m.x);
+        y0 = y0.min(p.position_in_pad_m.y);
+        y1 = y1.max(p.position_in_pad_m.y);
+    }
+    let normal: f64 = pad.points.iter().map(|p| p.normal_force_n).sum();
+    println!(
+        "overmould grasped at width {width:.4} m; fingers rose {lift:.4} m, plug rose {:.4} m, \
+         held {}, force on the fingers {:?} N; pad: {} elements over {:.1} x {:.1} mm, normal {normal:.2} N",
+        z1 - z0,
+        world.plug_grip.held,
+        world.plug_grip.force_n.as_slice(),
+        pad.points.len(),
+        (x1 - x0) * 1e3,
+        (y1 - y0) * 1e3
+    );
+    assert!(
+        (width - spec::plug::OVERMOULD_SIZE_M[0]).abs() < 0.001,
+        "the fingers closed to {width} m, not on the overmould's width"
+    );
+    assert!(
+        (z1 - z0 - lift).abs() < 0.002 && lift > 0.025,
+        "the plug rose {} m with the fingers rising {lift} m",
+        z1 - z0
+    );
+    assert!(
+        pad.points.len() > 200 && x1 - x0 > 0.010 && y1 - y0 > 0.005,
+        "the pad contact is no wide rectangle: {} elements over {} x {} m",
+        pad.points.len(),
+        x1 - x0,
+        y1 - y0
+    );
+}

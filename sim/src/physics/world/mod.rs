@@ -61,7 +61,10 @@ use crate::physics::gripper::GripperModel;
 use crate::physics::statics::Statics;
 use crate::snapshot::{PadContact, PadContactPoint, PlacedFixture, WorldSnapshot};
 
+pub use plug_grip::{PLUG_PAD_GRID_M, PlugGrip, plug_grasp_boxes};
+
 mod grip;
+mod plug_grip;
 mod sleep;
 mod step;
 mod wrench;
@@ -269,6 +272,8 @@ pub struct World {
     pub gripper: GripperModel,
     /// The grip.
     pub grip: Grip,
+    /// The fingers' hold on the plug.
+    pub plug_grip: PlugGrip,
     /// Kinematic holds (tests).
     pub holders: Vec<Holder>,
     /// Extra forces on nodes (tests), N, in B.
@@ -398,6 +403,7 @@ impl World {
                 penalty: vec![Vector3::zeros(); n],
                 ..Grip::default()
             },
+            plug_grip: PlugGrip::default(),
             holders: Vec::new(),
             external_forces: Vec::new(),
             contacts: Vec::new(),

@@ -99,7 +99,13 @@ impl World {
         // 1. Devices.
         let tcp0 = self.arm.physical_tcp_in_board();
         let width0 = self.gripper.width_m;
-        let part = self.part_between_fingers(&tcp0, width0);
+        let part = match (
+            self.part_between_fingers(&tcp0, width0),
+            self.plug_between_fingers(&tcp0, width0),
+        ) {
+            (Some(a), Some((b, _))) => Some(a.max(b)),
+            (a, b) => a.or(b.map(|(w, _)| w)),
+        };
         self.arm.step(dt, self.tcp_wrench_in_board);
         self.gripper.step(dt, part);
         let tcp1 = self.arm.physical_tcp_in_board();
@@ -118,6 +124,7 @@ impl World {
             }
         }
         self.update_grip_membership(&tcp0);
+        self.update_plug_grip(&tcp0);
 
         // 3. Contacts for the step.
         let mut scratch = std::mem::take(&mut self.scratch);
@@ -229,6 +236,7 @@ impl World {
             }
             self.cable
                 .predict(h, &gravity, spec::sim_model::AIR_DAMPING_PER_S);
+            self.carry_plug(&tcp_b);
 
             // Owners move their fixed nodes.
             let pad_motion = tcp_b * tcp_a.inverse();
@@ -271,6 +279,9 @@ impl World {
             if self.grip.active {
                 self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion, &contacts);
             }
+            if self.plug_grip.held || self.plug_grip.slipping {
+                self.plug_grip_after_substep(h, &gravity, &tcp_a, &tcp_b, &contacts);
+            }
             for (i, hd) in self.holders.iter().enumerate() {
                 holder_accum[i] += self.cable.reaction[hd.node] / (h * h);
             }
@@ -289,6 +300,7 @@ impl World {
             *a /= substeps as f64;
         }
         self.grip.node_force_n.clone_from(&self.grip.accum);
+        self.finish_plug_grip(substeps);
         for (i, hd) in self.holders.iter_mut().enumerate() {
             hd.force_n = holder_accum[i] / substeps as f64;
         }

@@ -27,6 +27,8 @@ impl World {
             }
             self.grip_pad_elements(tcp, &members, &mut points);
         }
+        // The held plug.
+        self.plug_pad_elements(tcp, &mut force, &mut torque, &mut points);
         // Finger contacts.
         let r = self.cable.params.radius_m;
         for c in &self.contacts {
