@@ -4,6 +4,10 @@
 
 use super::*;
 
+/// The push of a static shape a sticking node passes to the fingers, at most,
+/// as a multiple of its friction cone (just beyond it, so the grip slides).
+const PENALTY_OVER_CONE: f64 = 1.05;
+
 impl World {
     /// Width at which the fingers would touch a part between them, if the cable
     /// lies between the finger pads.
@@ -151,6 +155,17 @@ impl World {
             let push = c.normal_other * (k_env * -gap);
             for (k, share) in shares {
                 self.grip.penalty[k] += push * share;
+            }
+        }
+        // A node passes to the fingers at most a little more than its cone
+        // holds: beyond that it slips (the grip starts sliding this substep),
+        // it does not press the arm with the shape's stiffness.
+        let cap = PENALTY_OVER_CONE * self.friction.finger * 2.0 * self.gripper.actual_force_n()
+            / self.grip.members.len().max(1) as f64;
+        for &k in &self.grip.members {
+            let f = self.grip.penalty[k].norm();
+            if f > cap {
+                self.grip.penalty[k] *= cap / f;
             }
         }
     }
