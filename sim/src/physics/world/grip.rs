@@ -112,23 +112,6 @@ impl World {
         }
     }
 
-    /// A sticking grip holds the twist of the frames between pinched nodes:
-    /// their turn about the cable's axis follows the fingers (the friction on
-    /// the two pads, at the cable's radius, holds far more twist than the
-    /// cable's torsional stiffness can bring).
-    pub(super) fn grip_hold_twist(&mut self, pad_motion: &Isometry3<f64>) {
-        let n = self.cable.nodes();
-        for &j in &self.grip.members {
-            if j + 1 >= n || !self.grip.member[j + 1] || self.cable.q_fixed[j] {
-                continue;
-            }
-            let carried = pad_motion.rotation * self.cable.q_prev[j];
-            let d3 = crate::physics::cable::tangent_of(&self.cable.q[j]);
-            let twist = (self.cable.q[j] * carried.inverse()).scaled_axis().dot(&d3);
-            self.cable.q[j] = crate::physics::cable::rotate_by(&self.cable.q[j], &(-d3 * twist));
-        }
-    }
-
     /// Static shapes pushing on sticking pinched nodes: the fingers drive them
     /// into the shape, which pushes back with the arm's contact stiffness
     /// ([`spec::sim_model::ARM_CONTACT_STIFFNESS_N_PER_M`]) on the penetration;

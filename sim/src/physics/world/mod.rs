@@ -25,8 +25,8 @@
 //! pads, until the slip stops. A held node pushed into a static shape meets it
 //! with the arm's contact stiffness; the push reaches the fingers (wrench, pad
 //! traction) through the friction. Nodes enter and leave the pinch as the cable
-//! moves. The frames between pinched nodes follow them through shear (their
-//! twist is held while the grip sticks).
+//! moves. The frames between pinched nodes follow them through shear; their
+//! twist about the cable's axis is not held by the grip.
 //!
 //! # Sleeping
 //! A node slower than [`SLEEP_SPEED_M_PER_S`] for [`SLEEP_AFTER_STEPS`] steps

@@ -265,9 +265,6 @@ impl World {
             }
             self.cable.solve_bend_twist(h);
             self.cable.solve_shear();
-            if self.grip.active && !self.grip.sliding {
-                self.grip_hold_twist(&pad_motion);
-            }
             self.cable.solve_stretch(h);
             crate::physics::contacts::solve(
                 &mut self.cable,
