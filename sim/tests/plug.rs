@@ -1,0 +1,222 @@
+//! The plug: keyed in the receptacle, and graspable.
+//!
+//! Each test builds a small world of its own and prints what it measured.
+
+use nalgebra::{Point3, Vector3};
+
+use cablebt_core::{FixtureType, Pose2D, spec};
+use cablebt_sim::PlacedFixture;
+use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes};
+
+fn placed(kind: FixtureType, x: f64, y: f64, yaw: f64) -> PlacedFixture {
+    let pose = Pose2D { x, y, yaw };
+    PlacedFixture {
+        id: kind.name().to_lowercase(),
+        kind,
+        nominal_pose: pose,
+        actual_pose: pose,
+        wrap: None,
+    }
+}
+
+fn hold(world: &World, node: usize) -> Holder {
+    Holder {
+        node,
+        target_in_board_m: world.cable.x[node],
+        force_n: Vector3::zeros(),
+    }
+}
+
+/// A plug hanging straight down on a short cable above the connector, its
+/// shell's y along F's `y_sign` y; the cable's top two nodes held.
+fn hanging_plug(connector: &PlacedFixture, y_sign: f64) -> World {
+    let frame = cablebt_core::frames::board_from_fixture(&connector.actual_pose);
+    let segments = 6;
+    let [_, _, sl] = spec::plug::SHELL_SIZE_M;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    let tip_z = spec::connector::HEIGHT_M + 0.008;
+    let attach = frame * Point3::origin();
+    let attach = Point3::new(attach.x, attach.y, tip_z + sl + ol);
+    let l = cablebt_sim::scenario::cable_segment_length_m();
+    let top = attach + Vector3::z() * (segments as f64 * l);
+    let nodes = straight_nodes(top, -Vector3::z(), segments);
+    let mut setup = WorldSetup::bare(nodes);
+    setup.fixtures = vec![connector.clone()];
+    setup.plug = true;
+    let yaw = connector.actual_pose.yaw;
+    setup.first_d1 = Vector3::new(-yaw.sin(), yaw.cos(), 0.0) * y_sign;
+    let mut world = World::new(setup);
+    world.holders = vec![hold(&world, 0), hold(&world, 1)];
+    world
+}
+
+/// Lowers the holders at 10 mm/s until they feel more than `press_n` or have
+/// gone down `travel_m`, then lets the plug settle.
+fn press_down(world: &mut World, travel_m: f64, press_n: f64) {
+    let start = world.holders[0].target_in_board_m.z;
+    for _ in 0..4000 {
+        let push: f64 = world.holders.iter().map(|h| h.force_n.z).sum();
+        if push > press_n || start - world.holders[0].target_in_board_m.z >= travel_m {
+            break;
+        }
+        for h in world.holders.iter_mut() {
+            h.target_in_board_m.z -= 0.01 * world.config.dt_s;
+        }
+        world.step();
+    }
+    for _ in 0..300 {
+        world.step();
+    }
+}
+
+/// Depth of the shell's tip below the housing's top face, m.
+fn depth(world: &World, connector: &PlacedFixture) -> f64 {
+    let shell = world.snapshot().plug_shell_in_board;
+    let frame = cablebt_core::frames::board_from_fixture(&connector.actual_pose);
+    let tip_in_f = frame.inverse() * (shell * Point3::origin());
+    spec::connector::HEIGHT_M - tip_in_f.z
+}
+
+/// USB-A is keyed: the right way round (the contact carrier away from the
+/// tongue) the plug goes the receptacle's 12 mm deep; turned 180 degrees
+/// about its axis it stops on the tongue 1 mm in.
+#[test]
+fn the_plug_enters_only_the_right_way_round() {
+    let connector = placed(FixtureType::Connector, 0.30, 0.20, 0.3);
+    let full = spec::connector::RECEPTACLE_DEPTH_M;
+    let on_tongue = spec::connector::TONGUE_TOP_BELOW_FACE_M;
+    for (label, y_sign, expected) in [("right way", 1.0, full), ("flipped", -1.0, on_tongue)] {
+        let mut world = hanging_plug(&connector, y_sign);
+        press_down(&mut world, 0.030, 5.0);
+        let d = depth(&world, &connector);
+        let push: f64 = world.holders.iter().map(|h| h.force_n.z).sum();
+        println!(
+            "{label}: shell tip {d:.5} m deep (expected {expected:.4} m), holders pushed with {push:.2} N"
+        );
+        assert!(
+            (d - expected).abs() < 0.0003,
+            "{label}: the shell went {d} m deep, not {expected} m"
+        );
+    }
+}
+
+/// The plug's roll in the starting layout is drawn per trial from its own
+/// stream: over 20 seeds it lies on either wide face, and in the cell the
+/// shell's y points up or down accordingly.
+#[test]
+fn the_plug_lies_on_either_wide_face_by_seed() {
+    use cablebt_sim::scenario::reference_task;
+    use cablebt_sim::{Scenario, SimCell};
+    let task = reference_task();
+    let flipped: Vec<bool> = (1..=20)
+        .map(|seed| Scenario::draw(&task, seed).plug_roll_flipped)
+        .collect();
+    let count = flipped.iter().filter(|f| **f).count();
+    println!("plug turned over in {count} of 20 seeds: {flipped:?}");
+    assert!(
+        count > 0 && count < 20,
+        "the plug lay on the same face in all 20 seeds"
+    );
+    for seed in [
+        1 + flipped.iter().position(|f| !*f).unwrap_or(0) as u64,
+        1 + flipped.iter().position(|f| *f).unwrap_or(0) as u64,
+    ] {
+        let scenario = Scenario::draw(&task, seed);
+        let cell = SimCell::new(scenario.clone());
+        let shell = cell.snapshot().plug_shell_in_board;
+        let y_up = (shell.rotation * Vector3::y()).z;
+        println!(
+            "seed {seed}: flipped {}, shell y . B z = {y_up:.3}",
+            scenario.plug_roll_flipped
+        );
+        assert!(
+            (y_up > 0.9 && !scenario.plug_roll_flipped)
+                || (y_up < -0.9 && scenario.plug_roll_flipped),
+            "seed {seed}: the shell's y points {y_up} up, flipped {}",
+            scenario.plug_roll_flipped
+        );
+    }
+}
+
+/// The fingers close across a plug lying on the board, on its overmould's
+/// width, and lift it: the plug rises with the fingers, held by friction, and
+/// the pad contact is the overmould's face over the pad, a wide rectangle.
+#[test]
+fn a_grasp_of_the_overmould_lifts_the_plug() {
+    use cablebt_sim::physics::world::tcp_down_at;
+    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
+    let segments = 8;
+    let nodes = straight_nodes(Point3::new(0.2, 0.2, axis_z), Vector3::x(), segments);
+    let end = nodes[segments];
+    let mut setup = WorldSetup::bare(nodes);
+    setup.plug = true;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    // Over the overmould's centre, the finger tips 1 mm above the board.
+    let centre_x = end.x + 0.5 * ol;
+    setup.tcp_in_board = tcp_down_at(Vector3::new(centre_x, end.y, 0.001));
+    setup.gripper_width_m = 0.030;
+    let mut world = World::new(setup);
+    for _ in 0..300 {
+        world.step();
+    }
+    let z0 = world.snapshot().plug_shell_in_board.translation.vector.z;
+    let (op, done) = cablebt_hw::Operation::new();
+    world.gripper.start_grasp(10.0, 0.05, done);
+    for _ in 0..1000 {
+        world.step();
+        if op.poll().is_done() {
+            break;
+        }
+    }
+    assert_eq!(
+        op.poll(),
+        cablebt_hw::OpState::Succeeded,
+        "the grasp never took hold"
+    );
+    let width = world.gripper.width_m;
+    let mut tcp = world.arm.physical_tcp_in_board();
+    for step in 0..2000 {
+        if step < 1500 {
+            tcp.translation.vector.z += 0.02 * world.config.dt_s;
+        }
+        world.arm.stream(tcp);
+        world.step();
+    }
+    let z1 = world.snapshot().plug_shell_in_board.translation.vector.z;
+    let lift = world.arm.physical_tcp_in_board().translation.vector.z - 0.001;
+    let pad = world.pad_contact();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in &pad.points {
+        x0 = x0.min(p.position_in_pad_m.x);
+        x1 = x1.max(p.position_in_pad_m.x);
+        y0 = y0.min(p.position_in_pad_m.y);
+        y1 = y1.max(p.position_in_pad_m.y);
+    }
+    let normal: f64 = pad.points.iter().map(|p| p.normal_force_n).sum();
+    println!(
+        "overmould grasped at width {width:.4} m; fingers rose {lift:.4} m, plug rose {:.4} m, \
+         held {}, force on the fingers {:?} N; pad: {} elements over {:.1} x {:.1} mm, normal {normal:.2} N",
+        z1 - z0,
+        world.plug_grip.held,
+        world.plug_grip.force_n.as_slice(),
+        pad.points.len(),
+        (x1 - x0) * 1e3,
+        (y1 - y0) * 1e3
+    );
+    assert!(
+        (width - spec::plug::OVERMOULD_SIZE_M[0]).abs() < 0.001,
+        "the fingers closed to {width} m, not on the overmould's width"
+    );
+    assert!(
+        (z1 - z0 - lift).abs() < 0.002 && lift > 0.025,
+        "the plug rose {} m with the fingers rising {lift} m",
+        z1 - z0
+    );
+    assert!(
+        pad.points.len() > 200 && x1 - x0 > 0.010 && y1 - y0 > 0.005,
+        "the pad contact is no wide rectangle: {} elements over {} x {} m",
+        pad.points.len(),
+        x1 - x0,
+        y1 - y0
+    );
+}
