@@ -46,9 +46,9 @@ impl SimulatedCell {
     pub fn new(board: &Task, seed: u64, touch: TouchSource) -> Result<SimulatedCell, ApiError> {
         let sim = SimCell::new(Scenario::draw(board, seed));
         let rig = match touch {
-            TouchSource::GroundTruth => sim.rig(),
+            TouchSource::GroundTruth => sim.rig_with_ground_truth_touch(),
             TouchSource::Perception => {
-                let sensor: Arc<dyn TactileSensor> = sim.rig().tactile;
+                let sensor: Arc<dyn TactileSensor> = sim.tactile_sensor();
                 // The simulated sensor's calibration rig presses known loads on the
                 // same gel model (same seed); the pipeline never sees ground truth.
                 let calibration = calibrate_simulated(seed).map_err(|e| ApiError::Backend {

@@ -206,6 +206,9 @@ pub mod tactile {
     pub const PIXEL_NOISE_SIGMA: f64 = 3.0;
     /// Marker centre jitter, px (one sigma).
     pub const MARKER_JITTER_SIGMA_PX: f64 = 0.3;
+    /// Lighting drift over a trial: the gel's brightness stays within this
+    /// fraction of its value at the start.
+    pub const LIGHTING_DRIFT_FRACTION: f64 = 0.05;
     /// Tactile data older than this is a stale-data fault, s.
     pub const STALE_AFTER_S: f64 = 0.100;
 }
@@ -234,6 +237,22 @@ pub mod noise {
     pub const CAMERA_TRANSLATION_SIGMA_M: f64 = 0.0015;
     /// Camera-to-robot calibration error, rad (one sigma, each axis).
     pub const CAMERA_ROTATION_SIGMA_RAD: f64 = 0.3 * std::f64::consts::PI / 180.0;
+    /// True camera mount vs the nominal one, m (one sigma, each axis).
+    pub const CAMERA_MOUNT_TRANSLATION_SIGMA_M: f64 = 0.002;
+    /// True camera mount vs the nominal one, rad (one sigma, each axis).
+    pub const CAMERA_MOUNT_ROTATION_SIGMA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+    /// Bias of the arm's wrench read-back, N (one sigma, each axis, drawn per trial).
+    pub const WRENCH_BIAS_FORCE_SIGMA_N: f64 = 1.0;
+    /// Bias of the arm's wrench read-back, N m (one sigma, each axis).
+    pub const WRENCH_BIAS_TORQUE_SIGMA_NM: f64 = 0.05;
+    /// Noise of the arm's wrench read-back, N (one sigma, each axis).
+    pub const WRENCH_NOISE_FORCE_SIGMA_N: f64 = 0.5;
+    /// Noise of the arm's wrench read-back, N m (one sigma, each axis).
+    pub const WRENCH_NOISE_TORQUE_SIGMA_NM: f64 = 0.02;
+    /// Cut-off of the wrench read-back's low-pass filter, Hz.
+    pub const WRENCH_LOW_PASS_HZ: f64 = 100.0;
+    /// Lag of the arm behind streamed targets, s.
+    pub const ARM_TRACKING_LAG_S: f64 = 0.008;
 }
 
 /// When an operation counts as done, judged from the physical state.
@@ -357,8 +376,28 @@ pub mod sim_model {
     /// Stiffness of the arm's contact with rigid things (board, fixtures) through
     /// the fingers, N/m (choice: the protective stop trips at 0.5 mm).
     pub const ARM_CONTACT_STIFFNESS_N_PER_M: f64 = 1.0e5;
-    /// Time constant of the arm's tracking of streamed targets, s (servoL-like).
-    pub const ARM_TRACKING_TIME_CONSTANT_S: f64 = 0.03;
+    /// Time constant of the arm's first-order tracking of streamed targets, s
+    /// (choice: the spec's lag; a ramp target is followed this far behind).
+    pub const ARM_TRACKING_TIME_CONSTANT_S: f64 = super::noise::ARM_TRACKING_LAG_S;
+    /// The arm's TCP acceleration limit, m/s^2 (choice, UR5e-like: the
+    /// controller reaches the 0.10 m/s speed limit in 10 ms; with the
+    /// deceleration profile of `physics/arm.rs` a ramp at 0.10 m/s still lags
+    /// about 8 ms).
+    pub const ARM_MAX_LINEAR_ACCELERATION_M_PER_S2: f64 = 10.0;
+    /// The arm's TCP angular acceleration limit, rad/s^2 (choice, as the linear
+    /// one: 0.5 rad/s in 10 ms).
+    pub const ARM_MAX_ANGULAR_ACCELERATION_RAD_PER_S2: f64 = 50.0;
+    /// Correlation time of the drift of the wrench read-back's bias, s (choice:
+    /// an Ornstein-Uhlenbeck process around zero with the spec's bias sigma as
+    /// its stationary spread, started from a draw of that spread; over a 60 s
+    /// trial the bias wanders by about its own sigma).
+    pub const WRENCH_BIAS_CORRELATION_S: f64 = 60.0;
+    /// Periods of the GelSight's lighting drift, s (choice: each light's
+    /// brightness is 1 plus the spec's drift fraction times a mix of two sines
+    /// with periods drawn uniformly from this range, zero at the start, so the
+    /// reference frame taken at the start is valid then and off by at most the
+    /// spec's fraction later).
+    pub const TACTILE_LIGHTING_PERIOD_RANGE_S: (f64, f64) = (60.0, 300.0);
     /// Admittance of the arm's compliant axes in force mode, m/s per N and rad/s
     /// per N m.
     pub const ARM_FORCE_MODE_ADMITTANCE: [f64; 2] = [0.005, 0.2];

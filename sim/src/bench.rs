@@ -233,7 +233,10 @@ enum Phase {
 
 /// The scripted motion of the module docs, through the rig only.
 fn run_script(cell: &SimCell, sim_seconds: f64, camera_period_s: f64) -> RunStats {
-    let rig = cell.rig();
+    // The oracle's touch, chosen explicitly: the perception lives in the
+    // tactile crate (which depends on this one), so the bench measures the
+    // simulator with the cheapest touch on top.
+    let rig = cell.rig_with_ground_truth_touch();
     let base = base_from_board();
     let mut stats = RunStats::default();
     let mut arc_m = 0.5;

@@ -2,8 +2,10 @@
 //!
 //! [`SimCell`] owns the [`World`] (behind one `Arc<Mutex<_>>`) with the sensors
 //! that read it: the GelSight stream (a frame every 1/60 s of simulated time,
-//! delivered 75 ms later) and the Kinect model. [`SimCell::rig`] hands out one
-//! backend per device trait, all sharing that state; [`Clock::advance_to`] is the
+//! delivered 75 ms later) and the Kinect model. [`SimCell::rig_with_touch`]
+//! hands out one backend per device trait, all sharing that state, with the
+//! caller's tactile perception on top ([`SimCell::rig_with_ground_truth_touch`]
+//! is the oracle, chosen by name; [`SimCell::rig_without_touch`] has none); [`Clock::advance_to`] is the
 //! only thing that steps the physics, so a tree ticks against the simulator
 //! exactly as against the real cell.
 //!
@@ -170,15 +172,9 @@ impl SimCell {
         f(&mut self.state.lock())
     }
 
-    /// One backend per device, all on this cell. `touch` is the
-    /// [`GroundTruthTouch`] oracle; use [`SimCell::rig_with_touch`] to put the
-    /// real perception on top of the frames.
-    pub fn rig(&self) -> Rig {
-        let touch: Arc<dyn TactileStateSource> = Arc::new(GroundTruthTouch::new(self));
-        self.rig_with_touch(touch)
-    }
-
-    /// One backend per device, with `touch` as the tactile state source.
+    /// One backend per device, all on this cell, with `touch` as the tactile
+    /// state source: the perception on top of the frames (as on the real cell).
+    /// Frames carry no ground truth.
     pub fn rig_with_touch(&self, touch: Arc<dyn TactileStateSource>) -> Rig {
         Rig {
             arm: Arc::new(SimArm {
@@ -187,9 +183,7 @@ impl SimCell {
             gripper: Arc::new(SimGripper {
                 state: self.state.clone(),
             }),
-            tactile: Arc::new(SimTactile {
-                state: self.state.clone(),
-            }),
+            tactile: self.tactile_sensor(),
             touch,
             camera: Arc::new(SimCamera {
                 state: self.state.clone(),
@@ -198,6 +192,46 @@ impl SimCell {
                 state: self.state.clone(),
             }),
         }
+    }
+
+    /// One backend per device with no tactile state source: asking the rig's
+    /// `touch` for a state fails (tests of devices that need no touch, or a
+    /// caller that builds its perception on [`SimCell::tactile_sensor`]).
+    pub fn rig_without_touch(&self) -> Rig {
+        self.rig_with_touch(Arc::new(NoTouch))
+    }
+
+    /// **The oracle**, chosen by name: one backend per device whose `touch` is
+    /// [`GroundTruthTouch`], and whose delivered frames from now on carry the
+    /// ground truth behind them. For tests and debugging only; never for
+    /// reported results.
+    pub fn rig_with_ground_truth_touch(&self) -> Rig {
+        self.state
+            .lock()
+            .tactile
+            .set_frames_carry_ground_truth(true);
+        let touch: Arc<dyn TactileStateSource> = Arc::new(GroundTruthTouch::new(self));
+        self.rig_with_touch(touch)
+    }
+
+    /// The GelSight device alone (what a perception pipeline reads).
+    pub fn tactile_sensor(&self) -> Arc<dyn TactileSensor> {
+        Arc::new(SimTactile {
+            state: self.state.clone(),
+        })
+    }
+}
+
+/// The tactile state source of a rig without one: every request fails.
+#[derive(Debug)]
+struct NoTouch;
+
+impl TactileStateSource for NoTouch {
+    fn tactile_state(&self, _now_s: f64) -> Result<TactileState, HwError> {
+        Err(HwError::Communication {
+            device: Device::Tactile,
+            detail: "this simulated rig has no tactile state source".into(),
+        })
     }
 }
 
@@ -238,6 +272,8 @@ impl Arm for SimArm {
         let s = self.state.lock();
         let arm = &s.world.arm;
         let base = base_from_board();
+        // The read-back, not the physics' true wrench.
+        let wrench = arm.measured_wrench_in_board();
         Ok(ArmState {
             stamp_s: s.world.time_s,
             tcp_in_base: base * arm.tcp_in_board,
@@ -246,8 +282,8 @@ impl Arm for SimArm {
                 angular_rad_per_s: base.rotation * arm.twist_in_board.angular_rad_per_s,
             },
             tcp_wrench_in_base: Wrench {
-                force_n: base.rotation * arm.wrench_in_board.force_n,
-                torque_nm: base.rotation * arm.wrench_in_board.torque_nm,
+                force_n: base.rotation * wrench.force_n,
+                torque_nm: base.rotation * wrench.torque_nm,
             },
             mode: arm.mode,
         })
@@ -466,7 +502,8 @@ impl Clock for SimClock {
 ///
 /// **An oracle for tests and debugging only.** It sees what no real sensor
 /// does; the perception crate provides the real `TactileStateSource` from the
-/// images.
+/// images. Built by [`SimCell::rig_with_ground_truth_touch`] (or
+/// [`GroundTruthTouch::new`] directly, which leaves the frames without truth).
 #[derive(Debug)]
 pub struct GroundTruthTouch {
     state: Arc<Mutex<CellState>>,
@@ -487,11 +524,10 @@ impl TactileStateSource for GroundTruthTouch {
     fn tactile_state(&self, now_s: f64) -> Result<TactileState, HwError> {
         let frame = {
             let mut s = self.state.lock();
-            s.tactile.latest_frame(now_s)
+            s.tactile.latest_ground_truth(now_s)
         };
         let mut seen = self.seen.lock();
-        if let Some(f) = frame
-            && let Some(truth) = f.ground_truth
+        if let Some((f, truth)) = frame
             && seen.back().is_none_or(|(seq, _, _)| *seq != f.seq)
         {
             seen.push_back((f.seq, f.captured_at_s, truth));

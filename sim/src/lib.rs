@@ -10,5 +10,6 @@ pub mod snapshot;
 
 pub use cell::{GroundTruthTouch, SimCell};
 pub use snapshot::{
-    CableParams, PadContact, PadContactPoint, PlacedFixture, Scenario, WorldSnapshot,
+    CableParams, PadContact, PadContactPoint, PadElementShape, PlacedFixture, Scenario,
+    WorldSnapshot,
 };

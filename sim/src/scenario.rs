@@ -86,6 +86,14 @@ pub enum Stream {
     CameraCapture = 7,
     /// Tactile image noise during the trial (drawn by the GelSight model).
     Tactile = 8,
+    /// The camera's true mount off the nominal one.
+    CameraMount = 9,
+    /// The arm's wrench read-back: bias, its drift and noise (drawn by the arm).
+    ArmWrench = 10,
+    /// GelSight marker centre jitter (drawn by the GelSight model).
+    TactileJitter = 11,
+    /// GelSight lighting drift (drawn by the GelSight model).
+    TactileLighting = 12,
 }
 
 /// The random stream for one kind of draw of the trial with `seed`.
@@ -105,8 +113,10 @@ impl Scenario {
     /// left out of the board (with a warning), since nothing physical stands for it.
     pub fn draw(task: &Task, seed: u64) -> Scenario {
         let fixtures = place_fixtures(&task.route, &mut stream(seed, Stream::Placement));
-        let (board_from_camera_true, board_from_camera_calibrated) =
-            draw_camera(&mut stream(seed, Stream::Camera));
+        let (board_from_camera_true, board_from_camera_calibrated) = draw_camera(
+            &mut stream(seed, Stream::CameraMount),
+            &mut stream(seed, Stream::Camera),
+        );
         let cable = draw_cable(&mut stream(seed, Stream::Cable));
         let gripper_force_error = stream(seed, Stream::Gripper).random_range(
             -spec::gripper::FORCE_ERROR_FRACTION..=spec::gripper::FORCE_ERROR_FRACTION,
@@ -163,20 +173,38 @@ fn place_fixtures(route: &[Fixture], rng: &mut Pcg64) -> Vec<PlacedFixture> {
     placed
 }
 
-/// The camera's true pose is the nominal mount; the calibrated pose carries the
-/// drawn error (a translation and a small rotation, both expressed in B, applied
-/// on the board side).
-fn draw_camera(rng: &mut Pcg64) -> (Isometry3<f64>, Isometry3<f64>) {
-    let t = spec::noise::CAMERA_TRANSLATION_SIGMA_M;
-    let r = spec::noise::CAMERA_ROTATION_SIGMA_RAD;
+/// The camera's true pose is the nominal mount moved by the drawn mount error
+/// (`mount_rng`); the calibrated pose is the true one moved by the drawn
+/// calibration error (`calibration_rng`). Both errors are a translation and a
+/// small rotation expressed in B, applied on the board side.
+fn draw_camera(
+    mount_rng: &mut Pcg64,
+    calibration_rng: &mut Pcg64,
+) -> (Isometry3<f64>, Isometry3<f64>) {
+    let mount = pose_error(
+        mount_rng,
+        spec::noise::CAMERA_MOUNT_TRANSLATION_SIGMA_M,
+        spec::noise::CAMERA_MOUNT_ROTATION_SIGMA_RAD,
+    );
+    let calibration = pose_error(
+        calibration_rng,
+        spec::noise::CAMERA_TRANSLATION_SIGMA_M,
+        spec::noise::CAMERA_ROTATION_SIGMA_RAD,
+    );
+    let board_from_camera_true = mount * board_from_camera_nominal();
+    (board_from_camera_true, calibration * board_from_camera_true)
+}
+
+/// A Gaussian pose error: `sigma_m` a translation axis, `sigma_rad` a rotation
+/// axis (scaled-axis vector), in the frame it is applied in.
+fn pose_error(rng: &mut Pcg64, sigma_m: f64, sigma_rad: f64) -> Isometry3<f64> {
+    let (t, r) = (sigma_m, sigma_rad);
     let translation = Vector3::new(gaussian(rng, t), gaussian(rng, t), gaussian(rng, t));
     let rotation = Vector3::new(gaussian(rng, r), gaussian(rng, r), gaussian(rng, r));
-    let error = Isometry3::from_parts(
+    Isometry3::from_parts(
         Translation3::from(translation),
         UnitQuaternion::from_scaled_axis(rotation),
-    );
-    let board_from_camera_true = board_from_camera_nominal();
-    (board_from_camera_true, error * board_from_camera_true)
+    )
 }
 
 fn draw_cable(rng: &mut Pcg64) -> CableParams {

@@ -50,6 +50,41 @@ pub struct PadContactPoint {
     pub normal_force_n: f64,
     /// Tangential force this element exerts on the gel, N, in P.
     pub traction_n: Vector2<f64>,
+    /// What part of the pad this element stands for (the GelSight imprint is
+    /// the union of the elements' footprints).
+    #[serde(default)]
+    pub shape: PadElementShape,
+}
+
+/// The footprint of one contact element on the gel, in P.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum PadElementShape {
+    /// A load at a point of unknown extent: its imprint is a disc whose area is
+    /// linear in the normal force.
+    #[default]
+    Point,
+    /// A stretch of a line contact (a cylinder such as the cable pressed into
+    /// the gel): the stretch `2 half_length_m` long along `axis_in_pad` centred
+    /// on the element. Its imprint is that stretch widened to a width that grows
+    /// linearly with the force per length (so the area stays linear in force),
+    /// at most `2 max_half_width_m` (the cylinder's diameter).
+    Line {
+        /// Unit direction of the line in P.
+        axis_in_pad: Vector2<f64>,
+        /// Half the length of line the element stands for, m.
+        half_length_m: f64,
+        /// Half the widest imprint (the pressing body's radius), m.
+        max_half_width_m: f64,
+    },
+    /// A cell of a flat face pressed on the gel (the plug's shell or
+    /// overmould): a rectangle of half-sizes `half_size_m` (along `axis_in_pad`,
+    /// across it) centred on the element, imprinted whole whenever it presses.
+    Patch {
+        /// Unit direction in P of the rectangle's first side.
+        axis_in_pad: Vector2<f64>,
+        /// Half-sizes along `axis_in_pad` and across it, m.
+        half_size_m: Vector2<f64>,
+    },
 }
 
 /// Everything touching the gel pad at one instant.

@@ -92,7 +92,7 @@ fn two_runs_of_one_scenario_give_bit_identical_states() {
     let scenario = Scenario::draw(&reference_task(), 5);
     let run = || {
         let cell = SimCell::new(scenario.clone());
-        let rig = cell.rig();
+        let rig = cell.rig_without_touch();
         let grasp = grasp_cable(&cell, &rig, 0.5, 12.0);
         let tcp = cell.snapshot().tcp_in_board;
         move_to(
@@ -132,7 +132,7 @@ fn two_runs_of_one_scenario_give_bit_identical_states() {
 fn grasp_through_the_rig_pinches_the_cable_and_lifts_it() {
     let scenario = Scenario::draw(&reference_task(), 5);
     let cell = SimCell::new(scenario.clone());
-    let rig = cell.rig();
+    let rig = cell.rig_with_ground_truth_touch();
     let outcome = grasp_cable(&cell, &rig, 0.5, 15.0);
     assert_eq!(
         outcome,
@@ -202,7 +202,7 @@ fn grasp_through_the_rig_pinches_the_cable_and_lifts_it() {
 #[test]
 fn devices_keep_their_contracts() {
     let cell = SimCell::new(Scenario::draw(&reference_task(), 2));
-    let rig = cell.rig();
+    let rig = cell.rig_without_touch();
     for result in [
         rig.gripper.move_to(0.2, 0.1).map(|_| ()),
         rig.gripper.grasp(100.0, 0.1).map(|_| ()),

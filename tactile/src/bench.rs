@@ -15,7 +15,7 @@ use rand_pcg::Pcg64;
 use cablebt_core::spec::tactile as spec;
 use cablebt_hw::{HwError, TactileFrame, TactileSensor};
 use cablebt_sim::sensors::gelsight::{GelSight, GelSightStream};
-use cablebt_sim::{PadContact, PadContactPoint};
+use cablebt_sim::{PadContact, PadContactPoint, PadElementShape};
 
 use crate::TactileError;
 use crate::calibration::{
@@ -48,8 +48,8 @@ pub struct CableLoad {
 const ELEMENTS: usize = 9;
 
 impl CableLoad {
-    /// The pad contact: nine equal elements along the part of the cable that
-    /// lies on the pad (as the physics reports only what touches the pad),
+    /// The pad contact: nine equal line elements along the part of the cable that
+    /// lies on the pad (each standing for a ninth of it) (as the physics reports only what touches the pad),
     /// carrying the normal force and shear evenly and the torque as tractions
     /// across the cable growing linearly from the elements' centroid.
     pub fn pad_contact(&self) -> PadContact {
@@ -58,8 +58,10 @@ impl CableLoad {
         let ccw = Vector2::new(axis.y, -axis.x);
         let half = self.length_m / 2.0;
         let (from, to) = clip_to_pad(&self.center_m, &axis, -half, half);
+        // Each element stands for one of nine equal cells of that part.
+        let cell_m = (to - from) / ELEMENTS as f64;
         let offsets: Vec<f64> = (0..ELEMENTS)
-            .map(|i| from + (to - from) * i as f64 / (ELEMENTS - 1) as f64)
+            .map(|i| from + cell_m * (i as f64 + 0.5))
             .collect();
         let mean = offsets.iter().sum::<f64>() / ELEMENTS as f64;
         let sum_s2: f64 = offsets.iter().map(|s| (s - mean).powi(2)).sum();
@@ -76,6 +78,11 @@ impl CableLoad {
                         } else {
                             Vector2::zeros()
                         },
+                    shape: PadElementShape::Line {
+                        axis_in_pad: axis,
+                        half_length_m: 0.5 * cell_m,
+                        max_half_width_m: 0.5 * cablebt_core::spec::cable::DIAMETER_M,
+                    },
                 })
                 .collect(),
         }

@@ -50,7 +50,7 @@ use crate::physics::cable::{Cable, Mobility, RodParams};
 use crate::physics::contacts::{Body, Contact, Detector, FingerPoses, Friction, Other};
 use crate::physics::gripper::GripperModel;
 use crate::physics::statics::Statics;
-use crate::snapshot::{PadContact, PadContactPoint, PlacedFixture, WorldSnapshot};
+use crate::snapshot::{PadContact, PadContactPoint, PadElementShape, PlacedFixture, WorldSnapshot};
 
 /// Nodes slower than this may fall asleep, m/s.
 pub const SLEEP_SPEED_M_PER_S: f64 = 1e-3;
@@ -297,6 +297,19 @@ pub fn pad_coordinates(point_in_tcp: &Vector3<f64>) -> Vector2<f64> {
     )
 }
 
+/// A stretch of cable of radius `radius_m` pressed on the pad along `along`
+/// (any length; a point when it has none).
+fn line_element(along: Vector2<f64>, half_length_m: f64, radius_m: f64) -> PadElementShape {
+    match along.try_normalize(1e-12) {
+        Some(axis_in_pad) => PadElementShape::Line {
+            axis_in_pad,
+            half_length_m,
+            max_half_width_m: radius_m,
+        },
+        None => PadElementShape::Point,
+    }
+}
+
 fn inside_pad(p: &Vector2<f64>) -> bool {
     let [sx, sy] = spec::sim_model::PAD_SIZE_M;
     p.x.abs() <= 0.5 * sx && p.y.abs() <= 0.5 * sy
@@ -338,7 +351,11 @@ impl World {
             statics: Statics::new(&setup.fixtures),
             fixtures: setup.fixtures,
             friction: setup.friction,
-            arm: ArmModel::new(setup.tcp_in_board, rng),
+            arm: ArmModel::new(
+                setup.tcp_in_board,
+                rng,
+                crate::scenario::stream(setup.seed, crate::scenario::Stream::ArmWrench),
+            ),
             gripper: GripperModel::new(setup.gripper_width_m, setup.gripper_force_error),
             grip: Grip {
                 member: vec![false; n],
@@ -1179,6 +1196,7 @@ impl World {
                         position_in_pad_m: p,
                         normal_force_n: c.impulse_normal / sum_h2,
                         traction_n: Vector2::new(f_t.x, f_t.z),
+                        shape: PadElementShape::Point,
                     });
                 }
             }
@@ -1218,6 +1236,7 @@ impl World {
         out: &mut Vec<PadContactPoint>,
     ) {
         let l = self.cable.params.segment_length_m;
+        let r = self.cable.params.radius_m;
         let per_seg = (l / 0.0005).ceil() as usize;
         let segs: Vec<usize> = members
             .iter()
@@ -1244,10 +1263,15 @@ impl World {
                 let p = pad_coordinates(&t.coords);
                 if inside_pad(&p) {
                     let f_t = inv_rot * (self.grip.node_force_n[k] * 0.5);
+                    // The node stands for the cable from half a segment before
+                    // it to half a segment after it, along its tangent.
+                    let (ka, kb) = (k.saturating_sub(1), (k + 1).min(self.cable.nodes() - 1));
+                    let d = inv_rot * (self.cable.x[kb] - self.cable.x[ka]);
                     out.push(PadContactPoint {
                         position_in_pad_m: p,
                         normal_force_n: force,
                         traction_n: Vector2::new(f_t.x, f_t.z),
+                        shape: line_element(Vector2::new(d.x, d.z), 0.5 * l, r),
                     });
                 }
             }
@@ -1256,6 +1280,10 @@ impl World {
         let total_elems = (segs.len() * per_seg) as f64;
         for &j in &segs {
             let (a, b) = (self.cable.x[j], self.cable.x[j + 1]);
+            // Each element stands for its share of the segment, as seen on the pad.
+            let along = inv_rot * (b - a);
+            let along = Vector2::new(along.x, along.z);
+            let shape = line_element(along, 0.5 * along.norm() / per_seg as f64, r);
             let fa = self.grip.node_force_n[j] * 0.5 / (degree(j).max(1.0) * per_seg as f64 * 0.5);
             let fb = self.grip.node_force_n[j + 1] * 0.5
                 / (degree(j + 1).max(1.0) * per_seg as f64 * 0.5);
@@ -1273,6 +1301,7 @@ impl World {
                     position_in_pad_m: p,
                     normal_force_n: force / total_elems,
                     traction_n: Vector2::new(f_t.x, f_t.z),
+                    shape,
                 });
             }
         }
