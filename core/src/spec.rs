@@ -411,6 +411,11 @@ pub mod sim_model {
     pub const PAD_CENTRE_Z_IN_TCP_M: f64 = -0.0075;
     /// Pad size along P's x (T's x) and P's y (T's z), m.
     pub const PAD_SIZE_M: [f64; 2] = [0.020, 0.015];
+    /// Widest GelSight imprint of a pressed cable, in cable diameters (choice:
+    /// the soft gel bulges round a deeply pressed cable, so the imprint's width
+    /// keeps growing with force per length past the cable's own diameter, up to
+    /// twice it; below that the spec's linear area holds).
+    pub const GEL_IMPRINT_MAX_WIDTH_OVER_CABLE_DIAMETER: f64 = 2.0;
 }
 
 /// The goal layout: the cable routed through every fixture as a person would

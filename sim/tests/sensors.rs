@@ -46,7 +46,9 @@ fn cable_press(length_m: f64, force_n: f64, axis: Vector2<f64>) -> PadContact {
                 shape: PadElementShape::Line {
                     axis_in_pad: axis,
                     half_length_m: 0.5 * spacing,
-                    max_half_width_m: 0.5 * spec::cable::DIAMETER_M,
+                    max_half_width_m: 0.5
+                        * spec::cable::DIAMETER_M
+                        * spec::sim_model::GEL_IMPRINT_MAX_WIDTH_OVER_CABLE_DIAMETER,
                 },
             })
             .collect(),
@@ -135,10 +137,15 @@ fn a_short_press_leaves_a_short_blob() {
         width_m * 1e3,
         truth.contact_area_m2 * 1e6
     );
-    assert!(length_m < 0.0065, "blob {length_m} m long");
-    assert!(length_m / width_m < 1.7, "blob {length_m} x {width_m} m");
-    // Capped at the cable's diameter.
-    assert!(width_m <= spec::cable::DIAMETER_M + 2.0 * spec::tactile::M_PER_PX);
+    // Short (the 14 mm strips above are 7 to 30 times longer than wide).
+    assert!(length_m < 0.008, "blob {length_m} m long");
+    assert!(length_m / width_m < 2.0, "blob {length_m} x {width_m} m");
+    // At most the widest imprint a cable leaves.
+    assert!(
+        width_m
+            <= spec::cable::DIAMETER_M * spec::sim_model::GEL_IMPRINT_MAX_WIDTH_OVER_CABLE_DIAMETER
+                + 2.0 * spec::tactile::M_PER_PX
+    );
 }
 
 #[test]

@@ -81,7 +81,9 @@ impl CableLoad {
                     shape: PadElementShape::Line {
                         axis_in_pad: axis,
                         half_length_m: 0.5 * cell_m,
-                        max_half_width_m: 0.5 * cablebt_core::spec::cable::DIAMETER_M,
+                        max_half_width_m: 0.5
+                            * cablebt_core::spec::cable::DIAMETER_M
+                            * cablebt_core::spec::sim_model::GEL_IMPRINT_MAX_WIDTH_OVER_CABLE_DIAMETER,
                     },
                 })
                 .collect(),

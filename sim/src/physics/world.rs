@@ -297,8 +297,8 @@ pub fn pad_coordinates(point_in_tcp: &Vector3<f64>) -> Vector2<f64> {
     )
 }
 
-/// A stretch of cable of radius `radius_m` pressed on the pad along `along`
-/// (any length; a point when it has none).
+/// A stretch of cable pressed on the pad along `along` (any length; a point
+/// when it has none), whose imprint is at most `2 radius_m` wide.
 fn line_element(along: Vector2<f64>, half_length_m: f64, radius_m: f64) -> PadElementShape {
     match along.try_normalize(1e-12) {
         Some(axis_in_pad) => PadElementShape::Line {
@@ -1236,7 +1236,9 @@ impl World {
         out: &mut Vec<PadContactPoint>,
     ) {
         let l = self.cable.params.segment_length_m;
-        let r = self.cable.params.radius_m;
+        // The widest imprint a stretch of cable leaves on the gel (half of it).
+        let r =
+            self.cable.params.radius_m * spec::sim_model::GEL_IMPRINT_MAX_WIDTH_OVER_CABLE_DIAMETER;
         let per_seg = (l / 0.0005).ceil() as usize;
         let segs: Vec<usize> = members
             .iter()

@@ -20,7 +20,8 @@
 //!   stretch of pressed cable) leaves a capsule along its stretch whose width
 //!   grows linearly with its force per length, `w = k F / (2 h)` for a stretch
 //!   `2 h` long (`k = imprint_area_per_newton_m2`, so the area is linear in force,
-//!   as the spec says), up to the cable's diameter: a cable pressed over 14 mm
+//!   as the spec says), up to twice the cable's diameter (the gel bulging round
+//!   a deeply pressed cable; `spec::sim_model`): a cable pressed over 14 mm
 //!   leaves a 14 mm strip, a short press a short blob. A patch element (a cell
 //!   of a flat face) leaves its whole rectangle. A point element leaves a disc of
 //!   area `k F`. Inside the union the gel brightens by `imprint_tint` in every

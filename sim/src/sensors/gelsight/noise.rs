@@ -115,8 +115,8 @@ impl LightingDrift {
 /// `out = background * gain` per channel (gains in 1/256), saturating.
 pub(super) fn apply_gain(background: &[u8], out: &mut [u8], gain_q8: [u16; 3]) {
     for (o, b) in out.chunks_exact_mut(3).zip(background.chunks_exact(3)) {
-        for c in 0..3 {
-            o[c] = ((u32::from(b[c]) * u32::from(gain_q8[c]) + 128) >> 8).min(255) as u8;
+        for ((o, b), g) in o.iter_mut().zip(b).zip(gain_q8) {
+            *o = ((u32::from(*b) * u32::from(g) + 128) >> 8).min(255) as u8;
         }
     }
 }
