@@ -485,3 +485,42 @@ fn a_perception_mode_frame_carries_no_ground_truth() {
     );
     assert!(frame.ground_truth.is_some());
 }
+
+/// CPU time of one GelSight frame (no contact, a 14 mm cable at 40 N, a
+/// 12 x 8 mm patch): `cargo test -p cablebt-sim --release --test sensors
+/// gelsight_frame_cost -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn gelsight_frame_cost() {
+    let mut gelsight = GelSight::new(1);
+    let cable = cable_press(0.014, 40.0, Vector2::new(0.3f64.cos(), 0.3f64.sin()));
+    let patch = PadContact {
+        points: (0..24 * 16)
+            .map(|i| PadContactPoint {
+                position_in_pad_m: Vector2::new(
+                    ((i % 24) as f64 + 0.5) * 0.0005 - 0.006,
+                    ((i / 24) as f64 + 0.5) * 0.0005 - 0.004,
+                ),
+                normal_force_n: 20.0 / 384.0,
+                traction_n: Vector2::zeros(),
+                shape: PadElementShape::Patch {
+                    axis_in_pad: Vector2::x(),
+                    half_size_m: Vector2::repeat(0.00025),
+                },
+            })
+            .collect(),
+    };
+    for (name, contact) in [
+        ("no contact", PadContact::default()),
+        ("14 mm cable", cable),
+        ("patch", patch),
+    ] {
+        let frames = 300;
+        let t0 = cablebt_sim::bench::thread_cpu_s().unwrap_or(0.0);
+        for k in 0..frames {
+            gelsight.render(&contact, k as f64 / 60.0);
+        }
+        let per_frame = (cablebt_sim::bench::thread_cpu_s().unwrap_or(0.0) - t0) / frames as f64;
+        println!("GelSight frame, {name}: {:.3} ms CPU", per_frame * 1e3);
+    }
+}

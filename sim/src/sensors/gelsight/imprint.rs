@@ -4,10 +4,12 @@
 //! Each element becomes a footprint in pixel coordinates: a capsule (a line
 //! element's stretch widened to its width, or a point's disc) or a rectangle (a
 //! patch). Consecutive line elements on one straight stretch with one width are
-//! merged into one capsule first (the same union, drawn once). Each footprint
-//! is rasterised over its bounding box into a coverage buffer (anti-aliased
-//! over one pixel, union by a sum saturating at 1, so tiles leave no seams) and a slope buffer (the gel's normalised
-//! slope where that footprint presses deepest); one pass then brightens and
+//! merged into one capsule first, consecutive patch cells along one row into
+//! one rectangle (the same union, drawn once). Each footprint is rasterised
+//! over the part of each row it can reach into a coverage buffer (anti-aliased
+//! over one pixel, union by a sum saturating at 1, so tiles leave no seams) and
+//! a slope buffer (the gel's normalised slope where that footprint presses
+//! deepest); one pass then brightens and
 //! shades the covered pixels.
 
 use nalgebra::{Matrix2, Vector2};
@@ -38,17 +40,39 @@ struct Footprint {
     half_length_px: f64,
     /// Half-width (capsule radius, rectangle half-side), px.
     half_width_px: f64,
-    /// A rectangle with a rounded rim this wide, px; `None`: a capsule.
-    flat_rim_px: Option<f64>,
+    /// A rectangle (a flat face: coverage only, no slope); else a capsule.
+    flat: bool,
 }
 
-/// The per-frame buffers of the imprint's rasterisation.
+/// The per-frame buffers of the imprint's rasterisation, and the last
+/// imprint's layer: a held contact barely moves between frames, so when the
+/// footprints are the same to 1/16 px the layer is applied again instead of
+/// rasterised anew.
 #[derive(Debug, Clone, Default)]
 pub(super) struct ImprintBuffer {
     footprints: Vec<Footprint>,
-    coverage: Vec<f32>,
-    depth: Vec<f32>,
-    slope: Vec<[f32; 2]>,
+    /// Per pixel of the union's box: coverage, depth key, slope x, slope y.
+    cells: Vec<[f32; 4]>,
+    /// The footprints of the last layer, quantised.
+    key: Vec<[i64; 6]>,
+    key_next: Vec<[i64; 6]>,
+    /// The last layer: pixel index and the change of each channel at unit gain.
+    layer: Vec<(u32, [f32; 3])>,
+    /// The last layer's area, m^2.
+    layer_area_m2: f64,
+}
+
+/// Steps of the footprints' quantisation: 1/16 px, 1e-4 of a direction.
+fn quantise(f: &Footprint) -> [i64; 6] {
+    let q = |v: f64, step: f64| (v / step).round() as i64;
+    [
+        q(f.center_px.x, 1.0 / 16.0),
+        q(f.center_px.y, 1.0 / 16.0),
+        q(f.axis.y.atan2(f.axis.x), 1e-4),
+        q(f.half_length_px, 1.0 / 16.0),
+        q(f.half_width_px, 1.0 / 16.0),
+        i64::from(f.flat),
+    ]
 }
 
 impl ImprintBuffer {
@@ -63,8 +87,30 @@ impl ImprintBuffer {
     ) -> f64 {
         self.footprints.clear();
         collect_footprints(contact, model, &mut self.footprints);
+        self.key_next.clear();
+        self.key_next.extend(self.footprints.iter().map(quantise));
+        if self.key_next != self.key {
+            std::mem::swap(&mut self.key, &mut self.key_next);
+            self.rebuild_layer(model);
+        }
+        let g = gain.map(|g| g as f32);
+        for &(i, d) in &self.layer {
+            let base = i as usize * 3;
+            if let Some(px) = rgb.get_mut(base..base + 3) {
+                for ((value, d), g) in px.iter_mut().zip(d).zip(g) {
+                    *value = (f32::from(*value) + d * g + 0.5).clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+        self.layer_area_m2
+    }
+
+    /// Rasterises the footprints into the layer.
+    fn rebuild_layer(&mut self, model: &GelSightModel) {
+        self.layer.clear();
+        self.layer_area_m2 = 0.0;
         if self.footprints.is_empty() {
-            return 0.0;
+            return;
         }
         // The union's bounding box, on the image.
         let (mut lo, mut hi) = (
@@ -81,46 +127,35 @@ impl ImprintBuffer {
         let col1 = hi.x.ceil().min(WIDTH as f64 - 1.0);
         let row1 = hi.y.ceil().min(HEIGHT as f64 - 1.0);
         if col1 < col0 as f64 || row1 < row0 as f64 {
-            return 0.0;
+            return;
         }
         let (col1, row1) = (col1 as usize, row1 as usize);
         let w = col1 - col0 + 1;
         let h = row1 - row0 + 1;
-        self.coverage.clear();
-        self.coverage.resize(w * h, 0.0);
-        self.depth.clear();
-        self.depth.resize(w * h, 0.0);
-        self.slope.clear();
-        self.slope.resize(w * h, [0.0; 2]);
+        self.cells.clear();
+        self.cells.resize(w * h, [0.0; 4]);
         for f in &self.footprints {
-            f.rasterise(
-                (col0, row0, w, h),
-                &mut self.coverage,
-                &mut self.depth,
-                &mut self.slope,
-            );
+            f.rasterise((col0, row0, w, h), &mut self.cells);
         }
         let lights = light_directions();
         let mut covered = 0.0;
         for row in 0..h {
             for col in 0..w {
-                let i = row * w + col;
-                let cov = f64::from(self.coverage[i]);
+                let [cov, _, sx, sy] = self.cells[row * w + col].map(f64::from);
                 if cov <= 0.0 {
                     continue;
                 }
                 covered += cov;
-                let [sx, sy] = self.slope[i].map(f64::from);
-                let base = ((row0 + row) * WIDTH + col0 + col) * 3;
-                for (c, value) in rgb[base..base + 3].iter_mut().enumerate() {
-                    let shade = model.imprint_tint
-                        + model.imprint_shading * (lights[c].x * sx + lights[c].y * sy);
-                    let delta = cov * gain[c] * shade;
-                    *value = (f64::from(*value) + delta + 0.5).clamp(0.0, 255.0) as u8;
-                }
+                let shade = lights.map(|light| {
+                    (cov * (model.imprint_tint
+                        + model.imprint_shading * (light.x * sx + light.y * sy)))
+                        as f32
+                });
+                self.layer
+                    .push((((row0 + row) * WIDTH + col0 + col) as u32, shade));
             }
         }
-        covered * spec::M_PER_PX * spec::M_PER_PX
+        self.layer_area_m2 = covered * spec::M_PER_PX * spec::M_PER_PX;
     }
 }
 
@@ -129,9 +164,9 @@ impl Footprint {
     fn bounds(&self) -> (Vector2<f64>, Vector2<f64>) {
         let (a, r) = (self.axis, self.half_width_px + 1.0);
         let l = self.half_length_px;
-        let extent = match self.flat_rim_px {
-            None => Vector2::new(l * a.x.abs() + r, l * a.y.abs() + r),
-            Some(_) => Vector2::new(
+        let extent = match self.flat {
+            false => Vector2::new(l * a.x.abs() + r, l * a.y.abs() + r),
+            true => Vector2::new(
                 l * a.x.abs() + (r - 1.0) * a.y.abs() + 1.0,
                 l * a.y.abs() + (r - 1.0) * a.x.abs() + 1.0,
             ),
@@ -141,13 +176,7 @@ impl Footprint {
 
     /// Draws it into the buffers of the box `(col0, row0, w, h)`: coverage by
     /// maximum, slope where it presses deepest.
-    fn rasterise(
-        &self,
-        (col0, row0, w, h): (usize, usize, usize, usize),
-        coverage: &mut [f32],
-        depth: &mut [f32],
-        slope: &mut [[f32; 2]],
-    ) {
+    fn rasterise(&self, (col0, row0, w, h): (usize, usize, usize, usize), cells: &mut [[f32; 4]]) {
         let (lo, hi) = self.bounds();
         let c_lo = (lo.x.floor().max(col0 as f64) as usize).max(col0);
         let r_lo = (lo.y.floor().max(row0 as f64) as usize).max(row0);
@@ -158,51 +187,60 @@ impl Footprint {
         }
         let (a, p) = (self.axis, Vector2::new(-self.axis.y, self.axis.x));
         let (hl, hw) = (self.half_length_px, self.half_width_px);
+        // Only the part of each row the footprint (plus a pixel) can reach.
+        let reach_s = hl + if self.flat { 0.0 } else { hw } + 1.0;
+        let reach_t = hw + 1.0;
         for row in r_lo..=r_hi as usize {
             let dy = row as f64 - self.center_px.y;
-            for col in c_lo..=c_hi as usize {
+            let Some((lo_s, hi_s)) = row_span(a.x, dy * a.y, reach_s) else {
+                continue;
+            };
+            let Some((lo_t, hi_t)) = row_span(p.x, dy * p.y, reach_t) else {
+                continue;
+            };
+            let first = (self.center_px.x + lo_s.max(lo_t)).ceil().max(c_lo as f64);
+            let last = (self.center_px.x + hi_s.min(hi_t)).floor().min(c_hi as f64);
+            if last < first {
+                continue;
+            }
+            let row_cells = &mut cells[(row - row0) * w..(row - row0 + 1) * w];
+            let (hw2_lim, inv_hw) = ((hw + 0.5) * (hw + 0.5), 1.0 / hw);
+            for col in first as usize..=last as usize {
                 let dx = col as f64 - self.center_px.x;
                 let s = dx * a.x + dy * a.y;
                 let t = dx * p.x + dy * p.y;
-                let (cov, d, g) = match self.flat_rim_px {
-                    None => {
-                        let qs = (s.abs() - hl).max(0.0);
-                        let r2 = qs * qs + t * t;
-                        if r2 > (hw + 0.5) * (hw + 0.5) {
-                            continue;
-                        }
-                        let r = r2.sqrt();
-                        let cov = (0.5 + hw - r).clamp(0.0, 1.0);
-                        let d = (1.0 - r2 / (hw * hw)).max(0.0);
-                        let g = (a * (qs * s.signum()) + p * t) / hw;
-                        (cov, d, g)
+                let (cov, d, gx, gy) = if self.flat {
+                    let (ds, dt) = (s.abs() - hl, t.abs() - hw);
+                    if ds > 0.5 || dt > 0.5 {
+                        continue;
                     }
-                    Some(rim) => {
-                        let (ds, dt) = (s.abs() - hl, t.abs() - hw);
-                        if ds > 0.5 || dt > 0.5 {
-                            continue;
-                        }
-                        let cov = (0.5 - ds).clamp(0.0, 1.0) * (0.5 - dt).clamp(0.0, 1.0);
-                        // Distance inside the nearest edge, and that edge's normal.
-                        let (inside, normal) = if ds > dt {
-                            (-ds, a * s.signum())
-                        } else {
-                            (-dt, p * t.signum())
-                        };
-                        let x = (1.0 - inside.max(0.0) / rim.max(1e-9)).clamp(0.0, 1.0);
-                        (cov, 1.0 - x * x, normal * x)
+                    let cov = (0.5 - ds).clamp(0.0, 1.0) * (0.5 - dt).clamp(0.0, 1.0);
+                    (cov, 1.0, 0.0, 0.0)
+                } else {
+                    let qs = (s.abs() - hl).max(0.0);
+                    let r2 = qs * qs + t * t;
+                    if r2 > hw2_lim {
+                        continue;
                     }
+                    // Along the straight part the distance is |t|: no root.
+                    let r = if qs == 0.0 { t.abs() } else { r2.sqrt() };
+                    let cov = (0.5 + hw - r).clamp(0.0, 1.0);
+                    let d = (1.0 - r2 * inv_hw * inv_hw).max(0.0);
+                    let qs = qs * s.signum() * inv_hw;
+                    let t = t * inv_hw;
+                    (cov, d, a.x * qs + p.x * t, a.y * qs + p.y * t)
                 };
-                let i = (row - row0) * w + (col - col0);
+                let Some(cell) = row_cells.get_mut(col - col0) else {
+                    continue;
+                };
                 // Union: coverage adds up to 1, so footprints that tile (a
-                // face's cells, a cable's stretches) leave no seams.
-                coverage[i] = (coverage[i] + cov as f32).min(1.0);
-                // The slope of the footprint pressing deepest (on the rims,
-                // where none presses, the most covering).
+                // face's cells, a cable's stretches) leave no seams. The slope
+                // is that of the footprint pressing deepest (on the rims, where
+                // none presses, the most covering).
+                cell[0] = (cell[0] + cov as f32).min(1.0);
                 let key = (d + 1e-3 * cov) as f32;
-                if key > depth[i] {
-                    depth[i] = key;
-                    slope[i] = [g.x as f32, g.y as f32];
+                if key > cell[1] {
+                    *cell = [cell[0], key, gx as f32, gy as f32];
                 }
             }
         }
@@ -227,7 +265,7 @@ fn collect_footprints(contact: &PadContact, model: &GelSightModel, out: &mut Vec
                 axis: Vector2::x(),
                 half_length_px: 0.0,
                 half_width_px: disc_radius_m / px,
-                flat_rim_px: None,
+                flat: false,
             },
             PadElementShape::Line {
                 axis_in_pad,
@@ -245,7 +283,7 @@ fn collect_footprints(contact: &PadContact, model: &GelSightModel, out: &mut Vec
                     axis,
                     half_length_px: half_length_m.max(0.0) / px,
                     half_width_px: half_width_m.min(max_half_width_m.max(0.0)) / px,
-                    flat_rim_px: None,
+                    flat: false,
                 }
             }
             PadElementShape::Patch {
@@ -258,7 +296,7 @@ fn collect_footprints(contact: &PadContact, model: &GelSightModel, out: &mut Vec
                     axis: axis_in_pad.try_normalize(1e-12).unwrap_or_else(Vector2::x),
                     half_length_px: hl,
                     half_width_px: hw,
-                    flat_rim_px: Some((model.patch_rim_m / px).min(hl).min(hw)),
+                    flat: true,
                 }
             }
         };
@@ -282,8 +320,7 @@ impl Footprint {
     /// Whether `next` continues this capsule: same width and direction, starting
     /// where this one's straight part ends.
     fn merges_with(&self, next: &Footprint) -> bool {
-        self.flat_rim_px.is_none()
-            && next.flat_rim_px.is_none()
+        self.flat == next.flat
             && self.half_length_px > 0.0
             && next.half_length_px > 0.0
             && self.axis.dot(&next.axis) > 0.999_999
@@ -293,6 +330,16 @@ impl Footprint {
                 .norm()
                 < 0.05
     }
+}
+
+/// The interval of `dx` where `|coef dx + offset| <= limit` (all of it when
+/// `coef` is 0 and the offset is within the limit), or `None`.
+fn row_span(coef: f64, offset: f64, limit: f64) -> Option<(f64, f64)> {
+    if coef.abs() < 1e-12 {
+        return (offset.abs() <= limit).then_some((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let (x0, x1) = ((-limit - offset) / coef, (limit - offset) / coef);
+    Some((x0.min(x1), x0.max(x1)))
 }
 
 /// The ground truth of `contact` whose imprint covers `area_m2` of the pad.

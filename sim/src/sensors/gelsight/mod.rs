@@ -26,7 +26,7 @@
 //!   of a flat face) leaves its whole rectangle. A point element leaves a disc of
 //!   area `k F`. Inside the union the gel brightens by `imprint_tint` in every
 //!   channel, plus a shading term that follows the imprint's slope (a cylinder's
-//!   profile across a line, a rounded rim round a patch) as seen by each
+//!   profile across a line; a flat face leaves the gel flat) as seen by each
 //!   coloured light; the shading sums to zero over the three channels. Edges are
 //!   anti-aliased over one pixel.
 //! - **Markers**: the 9 x 7 grid of the spec (2.0 mm pitch, 0.5 mm radius), black
@@ -109,8 +109,6 @@ pub struct GelSightModel {
     pub imprint_tint: f64,
     /// Amplitude of the slope shading inside the imprint, grey levels.
     pub imprint_shading: f64,
-    /// Width of the rounded rim of a flat patch's imprint, m.
-    pub patch_rim_m: f64,
     /// Marker colour as a fraction of the gel colour under it.
     pub marker_darkness: f64,
     /// Peak radial marker displacement per newton of normal force, m/N.
@@ -135,7 +133,6 @@ impl Default for GelSightModel {
             imprint_area_per_newton_m2: 0.5e-6,
             imprint_tint: 40.0,
             imprint_shading: 18.0,
-            patch_rim_m: 0.0005,
             marker_darkness: 0.2,
             // 6 px peak spreading at 80 N.
             spread_per_newton_m: 4.7e-6,
