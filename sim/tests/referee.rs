@@ -204,7 +204,7 @@ fn move_to(rig: &Rig, target: &Isometry3<f64>, speed: f64, max_s: f64) {
 fn a_grasped_cable_is_judged_only_after_the_runners_release() {
     let scenario = Scenario::draw(&reference_task(), 5);
     let cell = SimCell::new(scenario.clone());
-    let rig = cell.rig();
+    let rig = cell.rig_without_touch();
     let snap = cell.snapshot();
     let line = &snap.cable_centreline_in_board_m;
     let k = (0.5 / cable_segment_length_m()).round() as usize;

@@ -60,7 +60,7 @@ use crate::physics::cable_contacts::CableContacts;
 use crate::physics::contacts::{Body, Contact, Detector, FingerPoses, Friction, Other};
 use crate::physics::gripper::GripperModel;
 use crate::physics::statics::Statics;
-use crate::snapshot::{PadContact, PadContactPoint, PlacedFixture, WorldSnapshot};
+use crate::snapshot::{PadContact, PadContactPoint, PadElementShape, PlacedFixture, WorldSnapshot};
 
 pub use plug_grip::{PLUG_PAD_GRID_M, PlugGrip, plug_grasp_boxes};
 
@@ -354,6 +354,19 @@ pub fn pad_coordinates(point_in_tcp: &Vector3<f64>) -> Vector2<f64> {
     )
 }
 
+/// A stretch of cable pressed on the pad along `along` (any length; a point
+/// when it has none), whose imprint is at most `2 radius_m` wide.
+fn line_element(along: Vector2<f64>, half_length_m: f64, radius_m: f64) -> PadElementShape {
+    match along.try_normalize(1e-12) {
+        Some(axis_in_pad) => PadElementShape::Line {
+            axis_in_pad,
+            half_length_m,
+            max_half_width_m: radius_m,
+        },
+        None => PadElementShape::Point,
+    }
+}
+
 fn inside_pad(p: &Vector2<f64>) -> bool {
     let [sx, sy] = spec::sim_model::PAD_SIZE_M;
     p.x.abs() <= 0.5 * sx && p.y.abs() <= 0.5 * sy
@@ -395,7 +408,11 @@ impl World {
             statics: Statics::new(&setup.fixtures),
             fixtures: setup.fixtures,
             friction: setup.friction,
-            arm: ArmModel::new(setup.tcp_in_board, rng),
+            arm: ArmModel::new(
+                setup.tcp_in_board,
+                rng,
+                crate::scenario::stream(setup.seed, crate::scenario::Stream::ArmWrench),
+            ),
             gripper: GripperModel::new(setup.gripper_width_m, setup.gripper_force_error),
             grip: Grip {
                 member: vec![false; n],

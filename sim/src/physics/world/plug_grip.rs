@@ -256,6 +256,15 @@ impl World {
                     position_in_pad_m: Vector2::new(x, y),
                     normal_force_n: grip / count,
                     traction_n: Vector2::new(f_t.x, f_t.z) / count,
+                    // A cell of the face, in P's axes (the grid is laid along
+                    // them).
+                    shape: PadElementShape::Patch {
+                        axis_in_pad: Vector2::x(),
+                        half_size_m: Vector2::new(
+                            0.5 * (x1 - x0) / nx as f64,
+                            0.5 * (y1 - y0) / ny as f64,
+                        ),
+                    },
                 });
             }
         }

@@ -52,6 +52,7 @@ impl World {
                         position_in_pad_m: p,
                         normal_force_n: c.impulse_normal / sum_h2,
                         traction_n: Vector2::new(f_t.x, f_t.z),
+                        shape: PadElementShape::Point,
                     });
                 }
             }
@@ -98,6 +99,9 @@ impl World {
         out: &mut Vec<PadContactPoint>,
     ) {
         let l = self.cable.params.segment_length_m;
+        // The widest imprint a stretch of cable leaves on the gel (half of it).
+        let r =
+            self.cable.params.radius_m * spec::sim_model::GEL_IMPRINT_MAX_WIDTH_OVER_CABLE_DIAMETER;
         let per_seg = (l / 0.0005).ceil() as usize;
         let segs: Vec<usize> = members
             .iter()
@@ -124,10 +128,15 @@ impl World {
                 let p = pad_coordinates(&t.coords);
                 if inside_pad(&p) {
                     let f_t = inv_rot * (self.grip.node_force_n[k] * 0.5);
+                    // The node stands for the cable from half a segment before
+                    // it to half a segment after it, along its tangent.
+                    let (ka, kb) = (k.saturating_sub(1), (k + 1).min(self.cable.nodes() - 1));
+                    let d = inv_rot * (self.cable.x[kb] - self.cable.x[ka]);
                     out.push(PadContactPoint {
                         position_in_pad_m: p,
                         normal_force_n: force,
                         traction_n: Vector2::new(f_t.x, f_t.z),
+                        shape: line_element(Vector2::new(d.x, d.z), 0.5 * l, r),
                     });
                 }
             }
@@ -136,6 +145,10 @@ impl World {
         let total_elems = (segs.len() * per_seg) as f64;
         for &j in &segs {
             let (a, b) = (self.cable.x[j], self.cable.x[j + 1]);
+            // Each element stands for its share of the segment, as seen on the pad.
+            let along = inv_rot * (b - a);
+            let along = Vector2::new(along.x, along.z);
+            let shape = line_element(along, 0.5 * along.norm() / per_seg as f64, r);
             let fa = self.grip.node_force_n[j] * 0.5 / (degree(j).max(1.0) * per_seg as f64 * 0.5);
             let fb = self.grip.node_force_n[j + 1] * 0.5
                 / (degree(j + 1).max(1.0) * per_seg as f64 * 0.5);
@@ -153,6 +166,7 @@ impl World {
                     position_in_pad_m: p,
                     normal_force_n: force / total_elems,
                     traction_n: Vector2::new(f_t.x, f_t.z),
+                    shape,
                 });
             }
         }
