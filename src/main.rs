@@ -664,9 +664,8 @@ fn tactile_view(
     let calibration = match calibration {
         Some(path) => cablebt_tactile::Calibration::load(path)
             .with_context(|| format!("loading {}", path.display()))?,
-        None => {
-            cablebt_tactile::calibrate_simulated(1).context("calibrating the simulated sensor")?
-        }
+        None => cablebt_tactile_bench::calibrate_simulated(1)
+            .context("calibrating the simulated sensor")?,
     };
     let paths = cablebt_tactile::frame_paths(frames)
         .with_context(|| format!("reading {}", frames.display()))?;
@@ -679,8 +678,8 @@ fn tactile_view(
 }
 
 fn tactile_calibrate(seed: u64, out: &Path) -> Result<()> {
-    let calibration =
-        cablebt_tactile::calibrate_simulated(seed).context("calibrating the simulated sensor")?;
+    let calibration = cablebt_tactile_bench::calibrate_simulated(seed)
+        .context("calibrating the simulated sensor")?;
     calibration
         .save(out)
         .with_context(|| format!("writing {}", out.display()))?;

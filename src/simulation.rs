@@ -8,7 +8,8 @@ use std::sync::Arc;
 use cablebt_core::Task;
 use cablebt_hw::{Rig, TactileSensor, TactileStateSource};
 use cablebt_sim::{Scenario, SimCell};
-use cablebt_tactile::{TactileEstimator, calibrate_simulated};
+use cablebt_tactile::TactileEstimator;
+use cablebt_tactile_bench::calibrate_simulated;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ApiError;

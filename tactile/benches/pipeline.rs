@@ -20,7 +20,8 @@ use nalgebra::Vector2;
 
 use cablebt_sim::PadContact;
 use cablebt_sim::sensors::gelsight::GelSight;
-use cablebt_tactile::{CableLoad, TactilePipeline, calibrate_simulated};
+use cablebt_tactile::TactilePipeline;
+use cablebt_tactile_bench::{CableLoad, calibrate_simulated};
 
 /// CPU time of the calling thread, ns.
 struct ThreadCpuTime;

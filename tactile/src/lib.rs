@@ -1,6 +1,5 @@
 #![doc = include_str!("../README.md")]
 
-pub mod bench;
 pub mod calibration;
 pub mod contact;
 mod error;
@@ -13,7 +12,6 @@ pub mod pipeline;
 mod regions;
 pub mod view;
 
-pub use bench::{BenchSensor, CableLoad, calibrate_simulated};
 pub use calibration::{
     Calibration, CalibrationParams, CalibrationSample, ForceScales, KnownLoad, calibrate,
 };

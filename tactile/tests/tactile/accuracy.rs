@@ -7,9 +7,10 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
 use cablebt_sim::sensors::gelsight::GelSight;
+use cablebt_tactile::TactilePipeline;
 use cablebt_tactile::calibration::{NORMAL_FORCE_FULL_SCALE_N, TORQUE_FULL_SCALE_NM};
 use cablebt_tactile::image::normalize_axis_angle;
-use cablebt_tactile::{CableLoad, TactilePipeline};
+use cablebt_tactile_bench::CableLoad;
 
 use crate::harness::{calibration, direction_error_rad, press};
 

@@ -6,9 +6,8 @@ use nalgebra::Vector2;
 
 use cablebt_hw::{ErrorKind, TactileStateSource};
 use cablebt_sim::PadContact;
-use cablebt_tactile::{
-    BenchSensor, CableLoad, EventThresholds, TactileEstimator, TactileEvents, TurnSense,
-};
+use cablebt_tactile::{EventThresholds, TactileEstimator, TactileEvents, TurnSense};
+use cablebt_tactile_bench::{BenchSensor, CableLoad};
 
 use crate::harness::calibration;
 

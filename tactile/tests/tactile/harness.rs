@@ -5,9 +5,8 @@ use std::sync::OnceLock;
 
 use cablebt_hw::TactileGroundTruth;
 use cablebt_sim::sensors::gelsight::GelSight;
-use cablebt_tactile::{
-    CableLoad, Calibration, TactileMeasurement, TactilePipeline, calibrate_simulated,
-};
+use cablebt_tactile::{Calibration, TactileMeasurement, TactilePipeline};
+use cablebt_tactile_bench::{CableLoad, calibrate_simulated};
 
 /// The seed of the sensor the tests calibrate.
 pub const SENSOR_SEED: u64 = 1;

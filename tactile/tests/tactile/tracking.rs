@@ -7,7 +7,8 @@ use rand::seq::index::sample;
 use rand_pcg::Pcg64;
 
 use cablebt_sim::sensors::gelsight::{GelSight, GelSightModel};
-use cablebt_tactile::{CableLoad, TactilePipeline};
+use cablebt_tactile::TactilePipeline;
+use cablebt_tactile_bench::CableLoad;
 
 use crate::harness::{calibration, direction_error_rad};
 

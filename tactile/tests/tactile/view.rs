@@ -3,7 +3,8 @@
 use nalgebra::Vector2;
 
 use cablebt_sim::sensors::gelsight::GelSight;
-use cablebt_tactile::{CableLoad, Calibration, RgbImage, frame_paths, view_frames};
+use cablebt_tactile::{Calibration, RgbImage, frame_paths, view_frames};
+use cablebt_tactile_bench::CableLoad;
 
 use crate::harness::{calibration, temp_dir};
 

@@ -1,3 +1,5 @@
+#![doc = include_str!("../README.md")]
+
 //! The calibration bench for the simulated sensor: known loads pressed into a
 //! simulated GelSight, and a sensor whose time and load the bench sets.
 //!
@@ -17,12 +19,12 @@ use cablebt_hw::{HwError, TactileFrame, TactileSensor};
 use cablebt_sim::sensors::gelsight::{GelSight, GelSightStream};
 use cablebt_sim::{PadContact, PadContactPoint, PadElementShape};
 
-use crate::TactileError;
-use crate::calibration::{
+use cablebt_tactile::TactileError;
+use cablebt_tactile::calibration::{
     Calibration, CalibrationSample, KnownLoad, NORMAL_FORCE_FULL_SCALE_N, SHEAR_FULL_SCALE_N,
     TORQUE_FULL_SCALE_NM, calibrate,
 };
-use crate::image::RgbImage;
+use cablebt_tactile::image::RgbImage;
 
 /// A cable-shaped load on the pad: a straight piece of cable of `length_m`
 /// through `center_m` along `angle_rad`, pressed with `normal_force_n`,
