@@ -30,7 +30,7 @@ pub const TORQUE_FULL_SCALE_NM: f64 = 0.05;
 pub struct ForceScales {
     /// Normal force at zero area and spreading, N.
     pub normal_offset_n: f64,
-    /// Normal force per contact area, N/m^2.
+    /// Normal force per pressed area (the imprint less its round ends), N/m^2.
     pub normal_n_per_area_m2: f64,
     /// Normal force per metre of spreading amplitude, N/m.
     pub normal_n_per_spread_m: f64,
@@ -63,7 +63,7 @@ impl ForceScales {
             (f.spread_m, f.shift_m, f.twist_m)
         });
         let normal = self.normal_offset_n
-            + self.normal_n_per_area_m2 * contact.area_m2()
+            + self.normal_n_per_area_m2 * contact.pressed_area_m2()
             + self.normal_n_per_spread_m * spread;
         (
             normal.max(0.0),
@@ -278,7 +278,7 @@ fn fit_scales(
     let mut atb = Vector3::<f64>::zeros();
     let (mut shift_dot, mut shift_sq, mut twist_dot, mut twist_sq) = (0.0, 0.0, 0.0, 0.0);
     for (o, f) in observations.iter().zip(&fits) {
-        let row = Vector3::new(1.0, o.contact.area_m2() * 1e6, f.spread_m * 1e3);
+        let row = Vector3::new(1.0, o.contact.pressed_area_m2() * 1e6, f.spread_m * 1e3);
         ata += row * row.transpose();
         atb += row * o.load.normal_force_n;
         shift_dot += f.shift_m.dot(&o.load.shear_n);

@@ -2,7 +2,7 @@
 //! threshold, the largest contact region, an ellipse fit.
 
 use nalgebra::Vector2;
-use opencv::core::{BORDER_CONSTANT, CMP_LT, CV_8U, Mat, Point, Point2f, Scalar, Size, Vector};
+use opencv::core::{BORDER_CONSTANT, CMP_LT, CV_8U, Mat, Point, Scalar, Size, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -41,25 +41,37 @@ impl Default for SegmentationParams {
     }
 }
 
-/// The fitted contact ellipse, in the pad frame P.
+/// The measured contact, in the pad frame P: the imprint's convex hull (a
+/// pressed cable leaves a strip with round ends, a flat face a rectangle),
+/// its centre, principal axis and extents.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactEllipse {
-    /// Centre, m.
+    /// Centre (the hull's centroid), m.
     pub center_m: Vector2<f64>,
-    /// Major axis from +x toward +y, rad, in (-pi/2, pi/2].
+    /// Principal axis from +x toward +y, rad, in (-pi/2, pi/2].
     pub angle_rad: f64,
-    /// Semi-major axis, m.
+    /// Half the imprint's extent along the axis, m.
     pub semi_major_m: f64,
-    /// Semi-minor axis, m.
+    /// Half its extent across the axis, m.
     pub semi_minor_m: f64,
+    /// The imprint's area (its convex hull, markers' notches filled), m^2.
+    pub imprint_area_m2: f64,
     /// Pixels classified as contact in the region (markers' pixels excluded).
     pub pixels: usize,
 }
 
 impl ContactEllipse {
-    /// The ellipse's area, m^2.
+    /// The imprint's area, m^2.
     pub fn area_m2(&self) -> f64 {
-        std::f64::consts::PI * self.semi_major_m * self.semi_minor_m
+        self.imprint_area_m2
+    }
+
+    /// The area pressed along the cable: the imprint less its round ends (a
+    /// strip `w` wide with half-discs at its ends covers `L w + pi w^2 / 4`,
+    /// and `L w` is what grows linearly with the force), m^2.
+    pub fn pressed_area_m2(&self) -> f64 {
+        let round_ends = std::f64::consts::PI * self.semi_minor_m * self.semi_minor_m;
+        (self.imprint_area_m2 - round_ends).max(0.0)
     }
 }
 
@@ -89,7 +101,8 @@ pub(crate) struct Segmenter {
     regions: Regions,
     member: Vec<u8>,
     guard_kernel: Mat,
-    boundary: Vector<Point2f>,
+    boundary: Vector<Point>,
+    hull: Vector<Point>,
 }
 
 impl Segmenter {
@@ -126,6 +139,7 @@ impl Segmenter {
                 Point::new(-1, -1),
             )?,
             boundary: Vector::new(),
+            hull: Vector::new(),
         })
     }
 
@@ -215,38 +229,88 @@ impl Segmenter {
                 self.member[row + run.start as usize - left..row + run.end as usize - left].fill(1);
             }
         }
-        // Boundary: contact pixels of the region next to plain gel (not next to
-        // a marker's guard, not at the image's edge).
+        // Boundary: contact pixels of the region with a 4-neighbour that is
+        // not contact (gel, a marker's guard or the image's edge). Their convex
+        // hull is the imprint with the notches markers cut into it filled (a
+        // pressed cable or face leaves a convex imprint).
         self.boundary.clear();
         let mut moments = Moments::default();
+        let is_contact = |j: usize| contact_raw[j] != 0 && guard[j] == 0;
         for row in top..top + height {
             for col in left..left + width {
                 let i = row * WIDTH + col;
-                if self.member[(row - top) * width + col - left] == 0
-                    || contact_raw[i] == 0
-                    || guard[i] != 0
-                {
+                if self.member[(row - top) * width + col - left] == 0 || !is_contact(i) {
                     continue;
                 }
                 moments.add(col as f64, row as f64);
-                let outside = |j: usize| union[j] == 0;
-                let on_edge = (col > 0 && outside(i - 1))
-                    || (col + 1 < WIDTH && outside(i + 1))
-                    || (row > 0 && outside(i - WIDTH))
-                    || (row + 1 < HEIGHT && outside(i + WIDTH));
+                let on_edge = col == 0
+                    || col + 1 == WIDTH
+                    || row == 0
+                    || row + 1 == HEIGHT
+                    || !is_contact(i - 1)
+                    || !is_contact(i + 1)
+                    || !is_contact(i - WIDTH)
+                    || !is_contact(i + WIDTH);
                 if on_edge {
-                    self.boundary.push(Point2f::new(col as f32, row as f32));
+                    self.boundary.push(Point::new(col as i32, row as i32));
                 }
             }
         }
-        let fitted = if self.boundary.len() >= 6 {
-            let rect = imgproc::fit_ellipse(&self.boundary)?;
-            ellipse_from_rect(&rect, pixels)
+        let fitted = if self.boundary.len() >= 3 {
+            imgproc::convex_hull(&self.boundary, &mut self.hull, false, true)?;
+            strip_from_hull(&self.hull, pixels)?
         } else {
             None
         };
-        Ok(Some(fitted.unwrap_or_else(|| moments.ellipse(pixels))))
+        Ok(Some(fitted.unwrap_or_else(|| moments.strip(pixels))))
     }
+}
+
+/// The contact strip of the convex hull of its pixels' centres: the hull grown
+/// by half a pixel (pixel centres lie half a pixel inside the imprint's edge)
+/// gives the area; the hull's own moments give the centre and the principal
+/// axis; its extents along and across that axis the half-length and
+/// half-width. `None` when the hull is degenerate (a line of pixels).
+fn strip_from_hull(
+    hull: &Vector<Point>,
+    pixels: usize,
+) -> Result<Option<ContactEllipse>, TactileError> {
+    let m = imgproc::moments(hull, false)?;
+    if m.m00 < 1.0 {
+        return Ok(None);
+    }
+    let center = Vector2::new(m.m10 / m.m00, m.m01 / m.m00);
+    let (xx, xy, yy) = (m.mu20 / m.m00, m.mu11 / m.m00, m.mu02 / m.m00);
+    let angle = 0.5 * (2.0 * xy).atan2(xx - yy);
+    let (axis, across) = (
+        Vector2::new(angle.cos(), angle.sin()),
+        Vector2::new(-angle.sin(), angle.cos()),
+    );
+    let (mut s_lo, mut s_hi, mut t_lo, mut t_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut perimeter = 0.0;
+    let n = hull.len();
+    for k in 0..n {
+        let p = hull.get(k)?;
+        let q = hull.get((k + 1) % n)?;
+        let v = Vector2::new(f64::from(p.x), f64::from(p.y));
+        perimeter += (Vector2::new(f64::from(q.x), f64::from(q.y)) - v).norm();
+        let d = v - center;
+        let (s, t) = (d.dot(&axis), d.dot(&across));
+        s_lo = s_lo.min(s);
+        s_hi = s_hi.max(s);
+        t_lo = t_lo.min(t);
+        t_hi = t_hi.max(t);
+    }
+    // A convex polygon grown by r gains perimeter * r + pi r^2.
+    let area_px = m.m00 + 0.5 * perimeter + std::f64::consts::PI * 0.25;
+    Ok(Some(ContactEllipse {
+        center_m: pixel_to_pad_m(&center),
+        angle_rad: normalize_axis_angle(angle),
+        semi_major_m: (0.5 * (s_hi - s_lo) + 0.5) * spec::M_PER_PX,
+        semi_minor_m: (0.5 * (t_hi - t_lo) + 0.5) * spec::M_PER_PX,
+        imprint_area_m2: area_px * spec::M_PER_PX * spec::M_PER_PX,
+        pixels,
+    }))
 }
 
 /// Sums of a region's pixel coordinates and their products, px.
@@ -270,9 +334,10 @@ impl Moments {
         self.syy += y * y;
     }
 
-    /// The ellipse of equal second moments (the fallback when too little of the
-    /// boundary is visible to fit).
-    fn ellipse(&self, pixels: usize) -> ContactEllipse {
+    /// The strip of the pixels' second moments (the fallback when their hull
+    /// is degenerate): a uniform strip of half-length a has variance a^2 / 3
+    /// along it.
+    fn strip(&self, pixels: usize) -> ContactEllipse {
         let n = self.n.max(1.0);
         let mean = Vector2::new(self.sx / n, self.sy / n);
         let xx = self.sxx / n - mean.x * mean.x;
@@ -285,39 +350,12 @@ impl Moments {
         ContactEllipse {
             center_m: pixel_to_pad_m(&mean),
             angle_rad: normalize_axis_angle(0.5 * (2.0 * xy).atan2(xx - yy)),
-            // A uniform ellipse of semi-axis a has variance a^2 / 4 along it.
-            semi_major_m: 2.0 * major_var.sqrt() * spec::M_PER_PX,
-            semi_minor_m: 2.0 * minor_var.sqrt() * spec::M_PER_PX,
+            semi_major_m: (3.0 * major_var).sqrt() * spec::M_PER_PX,
+            semi_minor_m: (3.0 * minor_var).sqrt() * spec::M_PER_PX,
+            imprint_area_m2: n * spec::M_PER_PX * spec::M_PER_PX,
             pixels,
         }
     }
-}
-
-/// The contact ellipse of OpenCV's fitted rectangle; the boundary pixels lie
-/// half a pixel inside the edge, so each semi-axis gains half a pixel. `None`
-/// when the fit is degenerate.
-fn ellipse_from_rect(rect: &opencv::core::RotatedRect, pixels: usize) -> Option<ContactEllipse> {
-    let (w, h) = (f64::from(rect.size.width), f64::from(rect.size.height));
-    let center = Vector2::new(f64::from(rect.center.x), f64::from(rect.center.y));
-    let diagonal = ((WIDTH * WIDTH + HEIGHT * HEIGHT) as f64).sqrt();
-    if !(w.is_finite() && h.is_finite() && center.x.is_finite() && center.y.is_finite())
-        || w.max(h) > 2.0 * diagonal
-        || w.min(h) <= 0.0
-    {
-        return None;
-    }
-    // OpenCV's angle turns the rectangle's width side from +x toward +y.
-    let mut angle_deg = f64::from(rect.angle);
-    if h > w {
-        angle_deg += 90.0;
-    }
-    Some(ContactEllipse {
-        center_m: pixel_to_pad_m(&center),
-        angle_rad: normalize_axis_angle(angle_deg.to_radians()),
-        semi_major_m: (w.max(h) / 2.0 + 0.5) * spec::M_PER_PX,
-        semi_minor_m: (w.min(h) / 2.0 + 0.5) * spec::M_PER_PX,
-        pixels,
-    })
 }
 
 /// The gel's colour without the markers: a morphological closing of each
