@@ -258,7 +258,7 @@ impl Segmenter {
         }
         let fitted = if self.boundary.len() >= 3 {
             imgproc::convex_hull(&self.boundary, &mut self.hull, false, true)?;
-            strip_from_hull(&self.hull, pixels)?
+            strip_from_hull(&self.hull, guard, pixels)?
         } else {
             None
         };
@@ -273,6 +273,7 @@ impl Segmenter {
 /// half-width. `None` when the hull is degenerate (a line of pixels).
 fn strip_from_hull(
     hull: &Vector<Point>,
+    guard: &[u8],
     pixels: usize,
 ) -> Result<Option<ContactEllipse>, TactileError> {
     let m = imgproc::moments(hull, false)?;
@@ -303,14 +304,129 @@ fn strip_from_hull(
     }
     // A convex polygon grown by r gains perimeter * r + pi r^2.
     let area_px = m.m00 + 0.5 * perimeter + std::f64::consts::PI * 0.25;
+    let half_width = 0.5 * (t_hi - t_lo) + 0.5;
+    // Each end of the pressed stretch: half a width inside a round end, or,
+    // where the strip runs off the pad (its hull meets the image's edge within
+    // a width of that end), the middle of the hull's vertices on the edge.
+    let on_border = |p: &Point| {
+        p.x <= BORDER_PX
+            || p.y <= BORDER_PX
+            || p.x >= WIDTH as i32 - 1 - BORDER_PX
+            || p.y >= HEIGHT as i32 - 1 - BORDER_PX
+    };
+    // Per end: the hull's vertices on the edge, their mean along the axis and
+    // their extent across it.
+    let mut ends = [EdgeChord::default(); 2];
+    for k in 0..n {
+        let p = hull.get(k)?;
+        if on_border(&p) {
+            let d = Vector2::new(f64::from(p.x), f64::from(p.y)) - center;
+            let s = d.dot(&axis);
+            let end = if s < s_lo + 2.0 * half_width {
+                &mut ends[0]
+            } else if s > s_hi - 2.0 * half_width {
+                &mut ends[1]
+            } else {
+                continue;
+            };
+            end.add(s, d.dot(&across));
+        }
+    }
+    // The edge cuts the strip across its whole width only where the cable
+    // runs off the pad; a round end merely clipped leaves a shorter chord.
+    let width = 2.0 * half_width;
+    // An end of a narrow strip that stops at a marker's guard may go on under
+    // the marker: the
+    // stretch is taken to end half-way across the guard (the least error
+    // whatever the hidden length).
+    let t_mid = 0.5 * (t_lo + t_hi);
+    let hidden = |s_end: f64, sign: f64| {
+        let at = |k: f64| {
+            let p = center + axis * (s_end + sign * k) + across * t_mid;
+            let (col, row) = (p.x.round(), p.y.round());
+            (col >= 0.0 && row >= 0.0 && col < WIDTH as f64 && row < HEIGHT as f64)
+                && guard[row as usize * WIDTH + col as usize] != 0
+        };
+        // Only a strip narrower than a marker can hide its whole end under one.
+        if width > 2.0 * spec::MARKER_RADIUS_M / spec::M_PER_PX
+            || !(1..=OCCLUDED_GAP_PX).any(|k| at(f64::from(k)))
+        {
+            return None;
+        }
+        let run = (1..=MAX_OCCLUSION_PX)
+            .take_while(|k| at(f64::from(*k)) || *k <= OCCLUDED_GAP_PX)
+            .count();
+        Some(s_end + sign * 0.5 * run as f64)
+    };
+    let end_lo = ends[0]
+        .cut_s(width)
+        .or_else(|| hidden(s_lo, -1.0))
+        .unwrap_or(s_lo - 0.5 + half_width);
+    let end_hi = ends[1]
+        .cut_s(width)
+        .or_else(|| hidden(s_hi, 1.0))
+        .unwrap_or(s_hi + 0.5 - half_width);
+    let mid_s = if end_hi > end_lo {
+        0.5 * (end_lo + end_hi)
+    } else {
+        0.5 * (s_lo + s_hi)
+    };
+    let mid = center + axis * mid_s + across * (0.5 * (t_lo + t_hi));
     Ok(Some(ContactEllipse {
-        center_m: pixel_to_pad_m(&center),
+        center_m: pixel_to_pad_m(&mid),
         angle_rad: normalize_axis_angle(angle),
         semi_major_m: (0.5 * (s_hi - s_lo) + 0.5) * spec::M_PER_PX,
-        semi_minor_m: (0.5 * (t_hi - t_lo) + 0.5) * spec::M_PER_PX,
+        semi_minor_m: half_width * spec::M_PER_PX,
         imprint_area_m2: area_px * spec::M_PER_PX * spec::M_PER_PX,
         pixels,
     }))
+}
+
+/// A guard pixel this close beyond an end of the strip, px, hides that end.
+const OCCLUDED_GAP_PX: i32 = 2;
+/// Longest stretch of guard looked across beyond a hidden end, px (a marker's
+/// diameter and its guard).
+const MAX_OCCLUSION_PX: i32 = 24;
+/// A hull vertex this close to the image's edge, px, lies on it.
+const BORDER_PX: i32 = 1;
+/// Fraction of the strip's width the image's edge must cut across for the
+/// strip to be taken as running off the pad there.
+const CUT_MIN_CHORD: f64 = 0.8;
+
+/// The hull's vertices on the image's edge at one end of the strip.
+#[derive(Debug, Clone, Copy)]
+struct EdgeChord {
+    n: f64,
+    sum_s: f64,
+    t_lo: f64,
+    t_hi: f64,
+}
+
+impl Default for EdgeChord {
+    fn default() -> Self {
+        Self {
+            n: 0.0,
+            sum_s: 0.0,
+            t_lo: f64::MAX,
+            t_hi: f64::MIN,
+        }
+    }
+}
+
+impl EdgeChord {
+    fn add(&mut self, s: f64, t: f64) {
+        self.n += 1.0;
+        self.sum_s += s;
+        self.t_lo = self.t_lo.min(t);
+        self.t_hi = self.t_hi.max(t);
+    }
+
+    /// Where the pressed stretch ends along the axis when the edge cuts the
+    /// strip across (the chord's middle), px; `None` when it does not.
+    fn cut_s(&self, width_px: f64) -> Option<f64> {
+        (self.n > 0.0 && self.t_hi - self.t_lo + 1.0 >= CUT_MIN_CHORD * width_px)
+            .then(|| self.sum_s / self.n)
+    }
 }
 
 /// Sums of a region's pixel coordinates and their products, px.
