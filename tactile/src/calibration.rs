@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::TactileError;
@@ -34,6 +34,16 @@ pub struct ForceScales {
     pub normal_n_per_area_m2: f64,
     /// Normal force per metre of spreading amplitude, N/m.
     pub normal_n_per_spread_m: f64,
+    /// Half-width at which the imprint stops widening with force (the gel
+    /// round a deeply pressed short piece of cable), m: imprints at least this
+    /// wide read the normal force from the spreading alone. Fitted as just
+    /// under the widest calibration imprint when several share that width;
+    /// 1 m (never) otherwise.
+    pub saturated_half_width_m: f64,
+    /// Normal force at zero spreading for a saturated imprint, N.
+    pub saturated_offset_n: f64,
+    /// Normal force per metre of spreading for a saturated imprint, N/m.
+    pub saturated_n_per_spread_m: f64,
     /// Shear per metre of uniform marker shift, N/m.
     pub shear_n_per_shift_m: f64,
     /// Torque per metre of spiral amplitude, N m/m.
@@ -47,6 +57,9 @@ impl ForceScales {
             normal_offset_n: 0.0,
             normal_n_per_area_m2: 1.0,
             normal_n_per_spread_m: 0.0,
+            saturated_half_width_m: NEVER_SATURATED_M,
+            saturated_offset_n: 0.0,
+            saturated_n_per_spread_m: 0.0,
             shear_n_per_shift_m: 1.0,
             torque_nm_per_twist_m: 1.0,
         }
@@ -62,9 +75,13 @@ impl ForceScales {
         let (spread, shift, twist) = field.map_or((0.0, Vector2::zeros(), 0.0), |f| {
             (f.spread_m, f.shift_m, f.twist_m)
         });
-        let normal = self.normal_offset_n
-            + self.normal_n_per_area_m2 * contact.pressed_area_m2()
-            + self.normal_n_per_spread_m * spread;
+        let normal = if contact.semi_minor_m >= self.saturated_half_width_m {
+            self.saturated_offset_n + self.saturated_n_per_spread_m * spread
+        } else {
+            self.normal_offset_n
+                + self.normal_n_per_area_m2 * contact.pressed_area_m2()
+                + self.normal_n_per_spread_m * spread
+        };
         (
             normal.max(0.0),
             shift * self.shear_n_per_shift_m,
@@ -199,6 +216,32 @@ struct Observation {
     load: KnownLoad,
 }
 
+/// The saturation half-width of a sensor whose imprint never stopped
+/// widening in its calibration, m.
+const NEVER_SATURATED_M: f64 = 1.0;
+/// Imprints within this fraction of the widest calibration imprint count as
+/// saturated, when at least `SATURATED_MIN_FRAMES` of them are.
+const SATURATED_WIDTH_FRACTION: f64 = 0.97;
+const SATURATED_MIN_FRAMES: usize = 3;
+
+/// The half-width at which the calibration's imprints stopped widening.
+fn saturated_half_width_m(observations: &[Observation]) -> f64 {
+    let widest = observations
+        .iter()
+        .map(|o| o.contact.semi_minor_m)
+        .fold(0.0, f64::max);
+    let limit = SATURATED_WIDTH_FRACTION * widest;
+    let at_limit = observations
+        .iter()
+        .filter(|o| o.contact.semi_minor_m >= limit)
+        .count();
+    if at_limit >= SATURATED_MIN_FRAMES {
+        limit
+    } else {
+        NEVER_SATURATED_M
+    }
+}
+
 /// Candidate kernel lengths the fit chooses from, m.
 const KERNEL_LENGTHS_M: [f64; 7] = [0.001, 0.0015, 0.002, 0.003, 0.004, 0.005, 0.007];
 
@@ -273,20 +316,31 @@ fn fit_scales(
         .iter()
         .map(|o| fit_field(&o.rest_m, &o.displacement_m, &o.contact, field))
         .collect::<Option<Vec<_>>>()?;
-    // Normal: [1, area (mm^2), spread (mm)] -> N, in mm for conditioning.
+    let saturated = saturated_half_width_m(observations);
+    // Normal: [1, pressed area (mm^2), spread (mm)] -> N on the imprints that
+    // still widen, [1, spread (mm)] -> N on all (the spreading grows with the
+    // force whatever the imprint), in mm for conditioning.
     let mut ata = Matrix3::<f64>::zeros();
     let mut atb = Vector3::<f64>::zeros();
+    let mut sat_ata = Matrix2::<f64>::zeros();
+    let mut sat_atb = Vector2::<f64>::zeros();
     let (mut shift_dot, mut shift_sq, mut twist_dot, mut twist_sq) = (0.0, 0.0, 0.0, 0.0);
     for (o, f) in observations.iter().zip(&fits) {
-        let row = Vector3::new(1.0, o.contact.pressed_area_m2() * 1e6, f.spread_m * 1e3);
-        ata += row * row.transpose();
-        atb += row * o.load.normal_force_n;
+        if o.contact.semi_minor_m < saturated {
+            let row = Vector3::new(1.0, o.contact.pressed_area_m2() * 1e6, f.spread_m * 1e3);
+            ata += row * row.transpose();
+            atb += row * o.load.normal_force_n;
+        }
+        let row = Vector2::new(1.0, f.spread_m * 1e3);
+        sat_ata += row * row.transpose();
+        sat_atb += row * o.load.normal_force_n;
         shift_dot += f.shift_m.dot(&o.load.shear_n);
         shift_sq += f.shift_m.norm_squared();
         twist_dot += f.twist_m * o.load.torque_nm;
         twist_sq += f.twist_m * f.twist_m;
     }
     let normal = ata.cholesky()?.solve(&atb);
+    let by_spread = sat_ata.cholesky()?.solve(&sat_atb);
     if shift_sq <= 0.0 || twist_sq <= 0.0 {
         return None;
     }
@@ -294,6 +348,9 @@ fn fit_scales(
         normal_offset_n: normal[0],
         normal_n_per_area_m2: normal[1] * 1e6,
         normal_n_per_spread_m: normal[2] * 1e3,
+        saturated_half_width_m: saturated,
+        saturated_offset_n: by_spread[0],
+        saturated_n_per_spread_m: by_spread[1] * 1e3,
         shear_n_per_shift_m: shift_dot / shift_sq,
         torque_nm_per_twist_m: twist_dot / twist_sq,
     };
