@@ -8,7 +8,7 @@ use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TactileError;
-use crate::image::{HEIGHT, WIDTH, normalize_axis_angle, pixel_to_pad_m};
+use crate::image::{HEIGHT, PIXELS, WIDTH, normalize_axis_angle, pixel_to_pad_m};
 use crate::regions::Regions;
 use cablebt_core::spec::tactile as spec;
 
@@ -99,7 +99,11 @@ pub(crate) struct Segmenter {
     guard: Mat,
     union: Mat,
     regions: Regions,
+    pieces: Regions,
     member: Vec<u8>,
+    /// Pixels of the contact's edge band, and a mark on each (cleared after).
+    edge_band: Vec<u32>,
+    in_band: Vec<u8>,
     guard_kernel: Mat,
     boundary: Vector<Point>,
     hull: Vector<Point>,
@@ -132,7 +136,10 @@ impl Segmenter {
             guard: Mat::default(),
             union: Mat::default(),
             regions: Regions::default(),
+            pieces: Regions::default(),
             member: Vec::new(),
+            edge_band: Vec::new(),
+            in_band: vec![0; PIXELS],
             guard_kernel: imgproc::get_structuring_element(
                 imgproc::MORPH_RECT,
                 Size::new(side, side),
@@ -229,17 +236,37 @@ impl Segmenter {
                 self.member[row + run.start as usize - left..row + run.end as usize - left].fill(1);
             }
         }
+        // Its contact pixels, and of those the pieces of at least
+        // MIN_PIECE_PX (a noise pixel or a marker rim's speck next to a guard
+        // would stretch the hull).
+        let is_contact = |j: usize| contact_raw[j] != 0 && guard[j] == 0;
+        for row in 0..height {
+            for col in 0..width {
+                let k = row * width + col;
+                if self.member[k] != 0 && !is_contact((top + row) * WIDTH + left + col) {
+                    self.member[k] = 0;
+                }
+            }
+        }
+        self.pieces.label(&self.member, width);
+        for (run, &r) in self.pieces.runs.iter().zip(&self.pieces.run_region) {
+            if self.pieces.regions[r as usize].area >= MIN_PIECE_PX {
+                let row = run.row as usize * width;
+                self.member[row + run.start as usize..row + run.end as usize].fill(2);
+            }
+        }
         // Boundary: contact pixels of the region with a 4-neighbour that is
         // not contact (gel, a marker's guard or the image's edge). Their convex
         // hull is the imprint with the notches markers cut into it filled (a
         // pressed cable or face leaves a convex imprint).
         self.boundary.clear();
         let mut moments = Moments::default();
-        let is_contact = |j: usize| contact_raw[j] != 0 && guard[j] == 0;
+        let diff = self.diff_grey.data_bytes()?;
+        let (mut edge_contact, mut interior_sum, mut interior_n) = (0.0, 0.0, 0.0);
         for row in top..top + height {
             for col in left..left + width {
                 let i = row * WIDTH + col;
-                if self.member[(row - top) * width + col - left] == 0 || !is_contact(i) {
+                if self.member[(row - top) * width + col - left] != 2 {
                     continue;
                 }
                 moments.add(col as f64, row as f64);
@@ -253,12 +280,46 @@ impl Segmenter {
                     || !is_contact(i + WIDTH);
                 if on_edge {
                     self.boundary.push(Point::new(col as i32, row as i32));
+                    // The edge band: this pixel and its gel neighbours, each once.
+                    self.edge_band.push(i as u32);
+                    for j in [i.wrapping_sub(1), i + 1, i.wrapping_sub(WIDTH), i + WIDTH] {
+                        if j < PIXELS && !is_contact(j) && guard[j] == 0 && self.in_band[j] == 0 {
+                            self.in_band[j] = 1;
+                            self.edge_band.push(j as u32);
+                        }
+                    }
+                    edge_contact += 1.0;
+                } else {
+                    interior_sum += f64::from(diff[i]);
+                    interior_n += 1.0;
                 }
             }
         }
+        // Sub-pixel area: the band's coverage read from how far each pixel
+        // differs from the gel, as a fraction of the imprint's interior, less
+        // the band's contact pixels the hull counts whole (a binary edge moves
+        // a whole row at once as a straight strip widens).
+        let full = if interior_n > 0.0 {
+            interior_sum / interior_n
+        } else {
+            0.0
+        };
+        let mut band_coverage = 0.0;
+        for &j in &self.edge_band {
+            self.in_band[j as usize] = 0;
+            if full > 0.0 {
+                band_coverage += (f64::from(diff[j as usize]) / full).min(1.0);
+            }
+        }
+        self.edge_band.clear();
+        let edge_correction_px = if full > 0.0 {
+            band_coverage - edge_contact
+        } else {
+            0.0
+        };
         let fitted = if self.boundary.len() >= 3 {
             imgproc::convex_hull(&self.boundary, &mut self.hull, false, true)?;
-            strip_from_hull(&self.hull, guard, pixels)?
+            strip_from_hull(&self.hull, guard, edge_correction_px, pixels)?
         } else {
             None
         };
@@ -274,6 +335,7 @@ impl Segmenter {
 fn strip_from_hull(
     hull: &Vector<Point>,
     guard: &[u8],
+    edge_correction_px: f64,
     pixels: usize,
 ) -> Result<Option<ContactEllipse>, TactileError> {
     let m = imgproc::moments(hull, false)?;
@@ -377,11 +439,14 @@ fn strip_from_hull(
         angle_rad: normalize_axis_angle(angle),
         semi_major_m: (0.5 * (s_hi - s_lo) + 0.5) * spec::M_PER_PX,
         semi_minor_m: half_width * spec::M_PER_PX,
-        imprint_area_m2: area_px * spec::M_PER_PX * spec::M_PER_PX,
+        imprint_area_m2: (area_px + edge_correction_px).max(0.0) * spec::M_PER_PX * spec::M_PER_PX,
         pixels,
     }))
 }
 
+/// Smallest piece of a contact region's contact pixels that shapes its hull,
+/// px.
+const MIN_PIECE_PX: usize = 12;
 /// A guard pixel this close beyond an end of the strip, px, hides that end.
 const OCCLUDED_GAP_PX: i32 = 2;
 /// Longest stretch of guard looked across beyond a hidden end, px (a marker's
