@@ -319,7 +319,13 @@ impl Segmenter {
         };
         let fitted = if self.boundary.len() >= 3 {
             imgproc::convex_hull(&self.boundary, &mut self.hull, false, true)?;
-            strip_from_hull(&self.hull, guard, edge_correction_px, pixels)?
+            strip_from_hull(
+                &self.hull,
+                guard,
+                edge_correction_px,
+                moments.mean(),
+                pixels,
+            )?
         } else {
             None
         };
@@ -336,6 +342,7 @@ fn strip_from_hull(
     hull: &Vector<Point>,
     guard: &[u8],
     edge_correction_px: f64,
+    pixel_mean: Vector2<f64>,
     pixels: usize,
 ) -> Result<Option<ContactEllipse>, TactileError> {
     let m = imgproc::moments(hull, false)?;
@@ -433,7 +440,7 @@ fn strip_from_hull(
     } else {
         0.5 * (s_lo + s_hi)
     };
-    let mid = center + axis * mid_s + across * (0.5 * (t_lo + t_hi));
+    let mid = center + axis * mid_s + across * (pixel_mean - center).dot(&across);
     Ok(Some(ContactEllipse {
         center_m: pixel_to_pad_m(&mid),
         angle_rad: normalize_axis_angle(angle),
@@ -506,6 +513,12 @@ struct Moments {
 }
 
 impl Moments {
+    /// The pixels' mean, px.
+    fn mean(&self) -> Vector2<f64> {
+        let n = self.n.max(1.0);
+        Vector2::new(self.sx / n, self.sy / n)
+    }
+
     fn add(&mut self, x: f64, y: f64) {
         self.n += 1.0;
         self.sx += x;
