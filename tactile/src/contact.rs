@@ -1,5 +1,5 @@
 //! Contact: background subtraction against the gel without markers, a
-//! threshold, the largest contact region, an ellipse fit.
+//! threshold, the largest contact region, the strip of its convex hull.
 
 use nalgebra::Vector2;
 use opencv::core::{BORDER_CONSTANT, CMP_LT, CV_8U, Mat, Point, Scalar, Size, Vector};
@@ -190,7 +190,7 @@ impl Segmenter {
     }
 
     /// Finds the largest contact region in the last classified frame and fits
-    /// its ellipse; `None` when no region is large enough.
+    /// its strip; `None` when no region is large enough.
     pub(crate) fn contact(&mut self) -> Result<Option<ContactEllipse>, TactileError> {
         imgproc::dilate(
             &self.marker_mask,

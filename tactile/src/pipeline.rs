@@ -18,7 +18,7 @@ use crate::markers::{MarkerDetector, MarkerTracker};
 pub struct TactileMeasurement {
     /// When the frame was captured, s (0 when processed without a stamp).
     pub captured_at_s: f64,
-    /// The contact ellipse, or `None` without contact.
+    /// The contact strip, or `None` without contact.
     pub contact: Option<ContactEllipse>,
     /// The fitted displacement field, or `None` without contact or with too
     /// few markers.
