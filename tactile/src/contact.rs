@@ -1,14 +1,14 @@
 //! Contact: background subtraction against the gel without markers, a
-//! threshold, the largest contact region, an ellipse fit.
+//! threshold, the largest contact region, the strip of its convex hull.
 
 use nalgebra::Vector2;
-use opencv::core::{BORDER_CONSTANT, CMP_LT, CV_8U, Mat, Point, Point2f, Scalar, Size, Vector};
+use opencv::core::{BORDER_CONSTANT, CMP_LT, CV_8U, Mat, Point, Scalar, Size, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TactileError;
-use crate::image::{HEIGHT, WIDTH, normalize_axis_angle, pixel_to_pad_m};
+use crate::image::{HEIGHT, PIXELS, WIDTH, normalize_axis_angle, pixel_to_pad_m};
 use crate::regions::Regions;
 use cablebt_core::spec::tactile as spec;
 
@@ -41,25 +41,37 @@ impl Default for SegmentationParams {
     }
 }
 
-/// The fitted contact ellipse, in the pad frame P.
+/// The measured contact, in the pad frame P: the imprint's convex hull (a
+/// pressed cable leaves a strip with round ends, a flat face a rectangle),
+/// its centre, principal axis and extents.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactEllipse {
-    /// Centre, m.
+    /// Centre (the hull's centroid), m.
     pub center_m: Vector2<f64>,
-    /// Major axis from +x toward +y, rad, in (-pi/2, pi/2].
+    /// Principal axis from +x toward +y, rad, in (-pi/2, pi/2].
     pub angle_rad: f64,
-    /// Semi-major axis, m.
+    /// Half the imprint's extent along the axis, m.
     pub semi_major_m: f64,
-    /// Semi-minor axis, m.
+    /// Half its extent across the axis, m.
     pub semi_minor_m: f64,
+    /// The imprint's area (its convex hull, markers' notches filled), m^2.
+    pub imprint_area_m2: f64,
     /// Pixels classified as contact in the region (markers' pixels excluded).
     pub pixels: usize,
 }
 
 impl ContactEllipse {
-    /// The ellipse's area, m^2.
+    /// The imprint's area, m^2.
     pub fn area_m2(&self) -> f64 {
-        std::f64::consts::PI * self.semi_major_m * self.semi_minor_m
+        self.imprint_area_m2
+    }
+
+    /// The area pressed along the cable: the imprint less its round ends (a
+    /// strip `w` wide with half-discs at its ends covers `L w + pi w^2 / 4`,
+    /// and `L w` is what grows linearly with the force), m^2.
+    pub fn pressed_area_m2(&self) -> f64 {
+        let round_ends = std::f64::consts::PI * self.semi_minor_m * self.semi_minor_m;
+        (self.imprint_area_m2 - round_ends).max(0.0)
     }
 }
 
@@ -87,9 +99,14 @@ pub(crate) struct Segmenter {
     guard: Mat,
     union: Mat,
     regions: Regions,
+    pieces: Regions,
     member: Vec<u8>,
+    /// Pixels of the contact's edge band, and a mark on each (cleared after).
+    edge_band: Vec<u32>,
+    in_band: Vec<u8>,
     guard_kernel: Mat,
-    boundary: Vector<Point2f>,
+    boundary: Vector<Point>,
+    hull: Vector<Point>,
 }
 
 impl Segmenter {
@@ -119,13 +136,17 @@ impl Segmenter {
             guard: Mat::default(),
             union: Mat::default(),
             regions: Regions::default(),
+            pieces: Regions::default(),
             member: Vec::new(),
+            edge_band: Vec::new(),
+            in_band: vec![0; PIXELS],
             guard_kernel: imgproc::get_structuring_element(
                 imgproc::MORPH_RECT,
                 Size::new(side, side),
                 Point::new(-1, -1),
             )?,
             boundary: Vector::new(),
+            hull: Vector::new(),
         })
     }
 
@@ -169,7 +190,7 @@ impl Segmenter {
     }
 
     /// Finds the largest contact region in the last classified frame and fits
-    /// its ellipse; `None` when no region is large enough.
+    /// its strip; `None` when no region is large enough.
     pub(crate) fn contact(&mut self) -> Result<Option<ContactEllipse>, TactileError> {
         imgproc::dilate(
             &self.marker_mask,
@@ -215,37 +236,268 @@ impl Segmenter {
                 self.member[row + run.start as usize - left..row + run.end as usize - left].fill(1);
             }
         }
-        // Boundary: contact pixels of the region next to plain gel (not next to
-        // a marker's guard, not at the image's edge).
-        self.boundary.clear();
-        let mut moments = Moments::default();
-        for row in top..top + height {
-            for col in left..left + width {
-                let i = row * WIDTH + col;
-                if self.member[(row - top) * width + col - left] == 0
-                    || contact_raw[i] == 0
-                    || guard[i] != 0
-                {
-                    continue;
-                }
-                moments.add(col as f64, row as f64);
-                let outside = |j: usize| union[j] == 0;
-                let on_edge = (col > 0 && outside(i - 1))
-                    || (col + 1 < WIDTH && outside(i + 1))
-                    || (row > 0 && outside(i - WIDTH))
-                    || (row + 1 < HEIGHT && outside(i + WIDTH));
-                if on_edge {
-                    self.boundary.push(Point2f::new(col as f32, row as f32));
+        // Its contact pixels, and of those the pieces of at least
+        // MIN_PIECE_PX (a noise pixel or a marker rim's speck next to a guard
+        // would stretch the hull).
+        let is_contact = |j: usize| contact_raw[j] != 0 && guard[j] == 0;
+        for row in 0..height {
+            for col in 0..width {
+                let k = row * width + col;
+                if self.member[k] != 0 && !is_contact((top + row) * WIDTH + left + col) {
+                    self.member[k] = 0;
                 }
             }
         }
-        let fitted = if self.boundary.len() >= 6 {
-            let rect = imgproc::fit_ellipse(&self.boundary)?;
-            ellipse_from_rect(&rect, pixels)
+        self.pieces.label(&self.member, width);
+        for (run, &r) in self.pieces.runs.iter().zip(&self.pieces.run_region) {
+            if self.pieces.regions[r as usize].area >= MIN_PIECE_PX {
+                let row = run.row as usize * width;
+                self.member[row + run.start as usize..row + run.end as usize].fill(2);
+            }
+        }
+        // Boundary: contact pixels of the region with a 4-neighbour that is
+        // not contact (gel, a marker's guard or the image's edge). Their convex
+        // hull is the imprint with the notches markers cut into it filled (a
+        // pressed cable or face leaves a convex imprint).
+        self.boundary.clear();
+        let mut moments = Moments::default();
+        let diff = self.diff_grey.data_bytes()?;
+        let (mut edge_contact, mut interior_sum, mut interior_n) = (0.0, 0.0, 0.0);
+        for row in top..top + height {
+            for col in left..left + width {
+                let i = row * WIDTH + col;
+                if self.member[(row - top) * width + col - left] != 2 {
+                    continue;
+                }
+                moments.add(col as f64, row as f64);
+                let on_edge = col == 0
+                    || col + 1 == WIDTH
+                    || row == 0
+                    || row + 1 == HEIGHT
+                    || !is_contact(i - 1)
+                    || !is_contact(i + 1)
+                    || !is_contact(i - WIDTH)
+                    || !is_contact(i + WIDTH);
+                if on_edge {
+                    self.boundary.push(Point::new(col as i32, row as i32));
+                    // The edge band: this pixel and its gel neighbours, each once.
+                    self.edge_band.push(i as u32);
+                    for j in [i.wrapping_sub(1), i + 1, i.wrapping_sub(WIDTH), i + WIDTH] {
+                        if j < PIXELS && !is_contact(j) && guard[j] == 0 && self.in_band[j] == 0 {
+                            self.in_band[j] = 1;
+                            self.edge_band.push(j as u32);
+                        }
+                    }
+                    edge_contact += 1.0;
+                } else {
+                    interior_sum += f64::from(diff[i]);
+                    interior_n += 1.0;
+                }
+            }
+        }
+        // Sub-pixel area: the band's coverage read from how far each pixel
+        // differs from the gel, as a fraction of the imprint's interior, less
+        // the band's contact pixels the hull counts whole (a binary edge moves
+        // a whole row at once as a straight strip widens).
+        let full = if interior_n > 0.0 {
+            interior_sum / interior_n
+        } else {
+            0.0
+        };
+        let mut band_coverage = 0.0;
+        for &j in &self.edge_band {
+            self.in_band[j as usize] = 0;
+            if full > 0.0 {
+                band_coverage += (f64::from(diff[j as usize]) / full).min(1.0);
+            }
+        }
+        self.edge_band.clear();
+        let edge_correction_px = if full > 0.0 {
+            band_coverage - edge_contact
+        } else {
+            0.0
+        };
+        let fitted = if self.boundary.len() >= 3 {
+            imgproc::convex_hull(&self.boundary, &mut self.hull, false, true)?;
+            strip_from_hull(
+                &self.hull,
+                guard,
+                edge_correction_px,
+                moments.mean(),
+                pixels,
+            )?
         } else {
             None
         };
-        Ok(Some(fitted.unwrap_or_else(|| moments.ellipse(pixels))))
+        Ok(Some(fitted.unwrap_or_else(|| moments.strip(pixels))))
+    }
+}
+
+/// The contact strip of the convex hull of its pixels' centres: the hull grown
+/// by half a pixel (pixel centres lie half a pixel inside the imprint's edge)
+/// gives the area; the hull's own moments give the centre and the principal
+/// axis; its extents along and across that axis the half-length and
+/// half-width. `None` when the hull is degenerate (a line of pixels).
+fn strip_from_hull(
+    hull: &Vector<Point>,
+    guard: &[u8],
+    edge_correction_px: f64,
+    pixel_mean: Vector2<f64>,
+    pixels: usize,
+) -> Result<Option<ContactEllipse>, TactileError> {
+    let m = imgproc::moments(hull, false)?;
+    if m.m00 < 1.0 {
+        return Ok(None);
+    }
+    let center = Vector2::new(m.m10 / m.m00, m.m01 / m.m00);
+    let (xx, xy, yy) = (m.mu20 / m.m00, m.mu11 / m.m00, m.mu02 / m.m00);
+    let angle = 0.5 * (2.0 * xy).atan2(xx - yy);
+    let (axis, across) = (
+        Vector2::new(angle.cos(), angle.sin()),
+        Vector2::new(-angle.sin(), angle.cos()),
+    );
+    let (mut s_lo, mut s_hi, mut t_lo, mut t_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut perimeter = 0.0;
+    let n = hull.len();
+    for k in 0..n {
+        let p = hull.get(k)?;
+        let q = hull.get((k + 1) % n)?;
+        let v = Vector2::new(f64::from(p.x), f64::from(p.y));
+        perimeter += (Vector2::new(f64::from(q.x), f64::from(q.y)) - v).norm();
+        let d = v - center;
+        let (s, t) = (d.dot(&axis), d.dot(&across));
+        s_lo = s_lo.min(s);
+        s_hi = s_hi.max(s);
+        t_lo = t_lo.min(t);
+        t_hi = t_hi.max(t);
+    }
+    // A convex polygon grown by r gains perimeter * r + pi r^2.
+    let area_px = m.m00 + 0.5 * perimeter + std::f64::consts::PI * 0.25;
+    let half_width = 0.5 * (t_hi - t_lo) + 0.5;
+    // Each end of the pressed stretch: half a width inside a round end, or,
+    // where the strip runs off the pad (its hull meets the image's edge within
+    // a width of that end), the middle of the hull's vertices on the edge.
+    let on_border = |p: &Point| {
+        p.x <= BORDER_PX
+            || p.y <= BORDER_PX
+            || p.x >= WIDTH as i32 - 1 - BORDER_PX
+            || p.y >= HEIGHT as i32 - 1 - BORDER_PX
+    };
+    // Per end: the hull's vertices on the edge, their mean along the axis and
+    // their extent across it.
+    let mut ends = [EdgeChord::default(); 2];
+    for k in 0..n {
+        let p = hull.get(k)?;
+        if on_border(&p) {
+            let d = Vector2::new(f64::from(p.x), f64::from(p.y)) - center;
+            let s = d.dot(&axis);
+            let end = if s < s_lo + 2.0 * half_width {
+                &mut ends[0]
+            } else if s > s_hi - 2.0 * half_width {
+                &mut ends[1]
+            } else {
+                continue;
+            };
+            end.add(s, d.dot(&across));
+        }
+    }
+    // The edge cuts the strip across its whole width only where the cable
+    // runs off the pad; a round end merely clipped leaves a shorter chord.
+    let width = 2.0 * half_width;
+    // An end of a narrow strip that stops at a marker's guard may go on under
+    // the marker: the
+    // stretch is taken to end half-way across the guard (the least error
+    // whatever the hidden length).
+    let t_mid = 0.5 * (t_lo + t_hi);
+    let hidden = |s_end: f64, sign: f64| {
+        let at = |k: f64| {
+            let p = center + axis * (s_end + sign * k) + across * t_mid;
+            let (col, row) = (p.x.round(), p.y.round());
+            (col >= 0.0 && row >= 0.0 && col < WIDTH as f64 && row < HEIGHT as f64)
+                && guard[row as usize * WIDTH + col as usize] != 0
+        };
+        // Only a strip narrower than a marker can hide its whole end under one.
+        if width > 2.0 * spec::MARKER_RADIUS_M / spec::M_PER_PX
+            || !(1..=OCCLUDED_GAP_PX).any(|k| at(f64::from(k)))
+        {
+            return None;
+        }
+        let run = (1..=MAX_OCCLUSION_PX)
+            .take_while(|k| at(f64::from(*k)) || *k <= OCCLUDED_GAP_PX)
+            .count();
+        Some(s_end + sign * 0.5 * run as f64)
+    };
+    let end_lo = ends[0]
+        .cut_s(width)
+        .or_else(|| hidden(s_lo, -1.0))
+        .unwrap_or(s_lo - 0.5 + half_width);
+    let end_hi = ends[1]
+        .cut_s(width)
+        .or_else(|| hidden(s_hi, 1.0))
+        .unwrap_or(s_hi + 0.5 - half_width);
+    let mid_s = if end_hi > end_lo {
+        0.5 * (end_lo + end_hi)
+    } else {
+        0.5 * (s_lo + s_hi)
+    };
+    let mid = center + axis * mid_s + across * (pixel_mean - center).dot(&across);
+    Ok(Some(ContactEllipse {
+        center_m: pixel_to_pad_m(&mid),
+        angle_rad: normalize_axis_angle(angle),
+        semi_major_m: (0.5 * (s_hi - s_lo) + 0.5) * spec::M_PER_PX,
+        semi_minor_m: half_width * spec::M_PER_PX,
+        imprint_area_m2: (area_px + edge_correction_px).max(0.0) * spec::M_PER_PX * spec::M_PER_PX,
+        pixels,
+    }))
+}
+
+/// Smallest piece of a contact region's contact pixels that shapes its hull,
+/// px.
+const MIN_PIECE_PX: usize = 12;
+/// A guard pixel this close beyond an end of the strip, px, hides that end.
+const OCCLUDED_GAP_PX: i32 = 2;
+/// Longest stretch of guard looked across beyond a hidden end, px (a marker's
+/// diameter and its guard).
+const MAX_OCCLUSION_PX: i32 = 24;
+/// A hull vertex this close to the image's edge, px, lies on it.
+const BORDER_PX: i32 = 1;
+/// Fraction of the strip's width the image's edge must cut across for the
+/// strip to be taken as running off the pad there.
+const CUT_MIN_CHORD: f64 = 0.8;
+
+/// The hull's vertices on the image's edge at one end of the strip.
+#[derive(Debug, Clone, Copy)]
+struct EdgeChord {
+    n: f64,
+    sum_s: f64,
+    t_lo: f64,
+    t_hi: f64,
+}
+
+impl Default for EdgeChord {
+    fn default() -> Self {
+        Self {
+            n: 0.0,
+            sum_s: 0.0,
+            t_lo: f64::MAX,
+            t_hi: f64::MIN,
+        }
+    }
+}
+
+impl EdgeChord {
+    fn add(&mut self, s: f64, t: f64) {
+        self.n += 1.0;
+        self.sum_s += s;
+        self.t_lo = self.t_lo.min(t);
+        self.t_hi = self.t_hi.max(t);
+    }
+
+    /// Where the pressed stretch ends along the axis when the edge cuts the
+    /// strip across (the chord's middle), px; `None` when it does not.
+    fn cut_s(&self, width_px: f64) -> Option<f64> {
+        (self.n > 0.0 && self.t_hi - self.t_lo + 1.0 >= CUT_MIN_CHORD * width_px)
+            .then(|| self.sum_s / self.n)
     }
 }
 
@@ -261,6 +513,12 @@ struct Moments {
 }
 
 impl Moments {
+    /// The pixels' mean, px.
+    fn mean(&self) -> Vector2<f64> {
+        let n = self.n.max(1.0);
+        Vector2::new(self.sx / n, self.sy / n)
+    }
+
     fn add(&mut self, x: f64, y: f64) {
         self.n += 1.0;
         self.sx += x;
@@ -270,9 +528,10 @@ impl Moments {
         self.syy += y * y;
     }
 
-    /// The ellipse of equal second moments (the fallback when too little of the
-    /// boundary is visible to fit).
-    fn ellipse(&self, pixels: usize) -> ContactEllipse {
+    /// The strip of the pixels' second moments (the fallback when their hull
+    /// is degenerate): a uniform strip of half-length a has variance a^2 / 3
+    /// along it.
+    fn strip(&self, pixels: usize) -> ContactEllipse {
         let n = self.n.max(1.0);
         let mean = Vector2::new(self.sx / n, self.sy / n);
         let xx = self.sxx / n - mean.x * mean.x;
@@ -285,39 +544,12 @@ impl Moments {
         ContactEllipse {
             center_m: pixel_to_pad_m(&mean),
             angle_rad: normalize_axis_angle(0.5 * (2.0 * xy).atan2(xx - yy)),
-            // A uniform ellipse of semi-axis a has variance a^2 / 4 along it.
-            semi_major_m: 2.0 * major_var.sqrt() * spec::M_PER_PX,
-            semi_minor_m: 2.0 * minor_var.sqrt() * spec::M_PER_PX,
+            semi_major_m: (3.0 * major_var).sqrt() * spec::M_PER_PX,
+            semi_minor_m: (3.0 * minor_var).sqrt() * spec::M_PER_PX,
+            imprint_area_m2: n * spec::M_PER_PX * spec::M_PER_PX,
             pixels,
         }
     }
-}
-
-/// The contact ellipse of OpenCV's fitted rectangle; the boundary pixels lie
-/// half a pixel inside the edge, so each semi-axis gains half a pixel. `None`
-/// when the fit is degenerate.
-fn ellipse_from_rect(rect: &opencv::core::RotatedRect, pixels: usize) -> Option<ContactEllipse> {
-    let (w, h) = (f64::from(rect.size.width), f64::from(rect.size.height));
-    let center = Vector2::new(f64::from(rect.center.x), f64::from(rect.center.y));
-    let diagonal = ((WIDTH * WIDTH + HEIGHT * HEIGHT) as f64).sqrt();
-    if !(w.is_finite() && h.is_finite() && center.x.is_finite() && center.y.is_finite())
-        || w.max(h) > 2.0 * diagonal
-        || w.min(h) <= 0.0
-    {
-        return None;
-    }
-    // OpenCV's angle turns the rectangle's width side from +x toward +y.
-    let mut angle_deg = f64::from(rect.angle);
-    if h > w {
-        angle_deg += 90.0;
-    }
-    Some(ContactEllipse {
-        center_m: pixel_to_pad_m(&center),
-        angle_rad: normalize_axis_angle(angle_deg.to_radians()),
-        semi_major_m: (w.max(h) / 2.0 + 0.5) * spec::M_PER_PX,
-        semi_minor_m: (w.min(h) / 2.0 + 0.5) * spec::M_PER_PX,
-        pixels,
-    })
 }
 
 /// The gel's colour without the markers: a morphological closing of each
