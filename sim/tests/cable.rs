@@ -7,28 +7,16 @@
 
 use nalgebra::{Point3, Vector3};
 
-use cablebt_core::{FixtureType, Pose2D, spec};
+use cablebt_core::{FixtureType, spec};
 use cablebt_sim::PlacedFixture;
 use cablebt_sim::physics::cable::RodParams;
-use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes};
+use cablebt_sim::physics::world::{World, WorldSetup, straight_nodes};
+
+mod common;
+use common::hold;
 
 fn peg(x: f64, y: f64) -> PlacedFixture {
-    let pose = Pose2D { x, y, yaw: 0.0 };
-    PlacedFixture {
-        id: "pivot".into(),
-        kind: FixtureType::Pivot,
-        nominal_pose: pose,
-        actual_pose: pose,
-        wrap: None,
-    }
-}
-
-fn hold(world: &World, node: usize) -> Holder {
-    Holder {
-        node,
-        target_in_board_m: world.cable.x[node],
-        force_n: Vector3::zeros(),
-    }
+    common::placed(FixtureType::Pivot, x, y, 0.0)
 }
 
 /// How far the cable's tangent turns counter-clockwise from segment `first` to

@@ -5,37 +5,12 @@
 
 use nalgebra::{Point3, Vector3};
 
-use cablebt_core::{FixtureType, Pose2D, spec};
+use cablebt_core::{FixtureType, spec};
 use cablebt_hw::ArmMode;
-use cablebt_sim::PlacedFixture;
 use cablebt_sim::physics::world::{World, WorldSetup, straight_nodes, tcp_down_at};
 
-fn grasp(world: &mut World, force_n: f64) {
-    let (op, done) = cablebt_hw::Operation::new();
-    world.gripper.start_grasp(force_n, 0.05, done);
-    for _ in 0..2000 {
-        world.step();
-        if op.poll().is_done() {
-            break;
-        }
-    }
-    assert_eq!(
-        op.poll(),
-        cablebt_hw::OpState::Succeeded,
-        "the grasp never took hold"
-    );
-}
-
-fn placed(kind: FixtureType, x: f64, y: f64, yaw: f64) -> PlacedFixture {
-    let pose = Pose2D { x, y, yaw };
-    PlacedFixture {
-        id: kind.name().to_lowercase(),
-        kind,
-        nominal_pose: pose,
-        actual_pose: pose,
-        wrap: None,
-    }
-}
+mod common;
+use common::{grasp, placed};
 
 /// A straight cable along B's x pinched at its middle node, without gravity,
 /// the fingers pointing down (pad normal along B's y).

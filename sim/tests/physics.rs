@@ -6,9 +6,12 @@
 
 use nalgebra::{Point3, Vector3};
 
-use cablebt_core::{FixtureType, Pose2D, spec};
+use cablebt_core::{FixtureType, spec};
 use cablebt_sim::PlacedFixture;
-use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes, tcp_down_at};
+use cablebt_sim::physics::world::{World, WorldSetup, straight_nodes, tcp_down_at};
+
+mod common;
+use common::{grasp, hold, placed};
 
 /// Tip deflection of a clamped horizontal overhang under its own weight
 /// matches Euler-Bernoulli, `q L^4 / (8 EI)`, within 10 %.
@@ -49,22 +52,6 @@ fn cantilever_tip_deflection_matches_euler_bernoulli() {
             "EI {ei}: tip deflection {measured} m is not within 10 % of {expected} m"
         );
     }
-}
-
-fn grasp(world: &mut World, force_n: f64) {
-    let (op, done) = cablebt_hw::Operation::new();
-    world.gripper.start_grasp(force_n, 0.05, done);
-    for _ in 0..2000 {
-        world.step();
-        if op.poll().is_done() {
-            break;
-        }
-    }
-    assert_eq!(
-        op.poll(),
-        cablebt_hw::OpState::Succeeded,
-        "the grasp never took hold"
-    );
 }
 
 /// A straight cable held across the finger pads by a grasp of `F` starts to
@@ -147,17 +134,6 @@ fn cable_resting_on_the_board_stays_put() {
             worst < 1e-4,
             "sleeping {sleeping}: the cable drifted {worst} m in 10 s"
         );
-    }
-}
-
-fn placed(kind: FixtureType, x: f64, y: f64, yaw: f64) -> PlacedFixture {
-    let pose = Pose2D { x, y, yaw };
-    PlacedFixture {
-        id: kind.name().to_lowercase(),
-        kind,
-        nominal_pose: pose,
-        actual_pose: pose,
-        wrap: None,
     }
 }
 
@@ -249,14 +225,6 @@ fn plug_enters_the_receptacle_only_when_aligned() {
                 "went in though it should jam"
             }
         );
-    }
-}
-
-fn hold(world: &World, node: usize) -> Holder {
-    Holder {
-        node,
-        target_in_board_m: world.cable.x[node],
-        force_n: Vector3::zeros(),
     }
 }
 

@@ -4,28 +4,12 @@
 
 use nalgebra::{Point3, Vector3};
 
-use cablebt_core::{FixtureType, Pose2D, spec};
+use cablebt_core::{FixtureType, spec};
 use cablebt_sim::PlacedFixture;
-use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes};
+use cablebt_sim::physics::world::{World, WorldSetup, straight_nodes};
 
-fn placed(kind: FixtureType, x: f64, y: f64, yaw: f64) -> PlacedFixture {
-    let pose = Pose2D { x, y, yaw };
-    PlacedFixture {
-        id: kind.name().to_lowercase(),
-        kind,
-        nominal_pose: pose,
-        actual_pose: pose,
-        wrap: None,
-    }
-}
-
-fn hold(world: &World, node: usize) -> Holder {
-    Holder {
-        node,
-        target_in_board_m: world.cable.x[node],
-        force_n: Vector3::zeros(),
-    }
-}
+mod common;
+use common::{grasp_within, hold, placed};
 
 /// A plug hanging straight down on a short cable above the connector, its
 /// shell's y along F's `y_sign` y; the cable's top two nodes held.
@@ -160,19 +144,7 @@ fn a_grasp_of_the_overmould_lifts_the_plug() {
         world.step();
     }
     let z0 = world.snapshot().plug_shell_in_board.translation.vector.z;
-    let (op, done) = cablebt_hw::Operation::new();
-    world.gripper.start_grasp(10.0, 0.05, done);
-    for _ in 0..1000 {
-        world.step();
-        if op.poll().is_done() {
-            break;
-        }
-    }
-    assert_eq!(
-        op.poll(),
-        cablebt_hw::OpState::Succeeded,
-        "the grasp never took hold"
-    );
+    grasp_within(&mut world, 10.0, 1000);
     let width = world.gripper.width_m;
     let mut tcp = world.arm.physical_tcp_in_board();
     for step in 0..2000 {

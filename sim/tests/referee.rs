@@ -9,18 +9,13 @@ use cablebt_core::{Fixture, FixtureType, Pose2D, Task, spec};
 use cablebt_hw::{OpState, Rig};
 use cablebt_sim::history::History;
 use cablebt_sim::judging::referee::{FailureMode, Referee, fingers_clear};
-use cablebt_sim::physics::world::{Holder, World, WorldSetup, straight_nodes};
+use cablebt_sim::physics::world::{World, WorldSetup, straight_nodes};
 use cablebt_sim::release::release_and_clear;
 use cablebt_sim::scenario::{cable_segment_length_m, reference_task};
 use cablebt_sim::{PlacedFixture, Scenario, SimCell};
 
-fn hold(world: &World, node: usize) -> Holder {
-    Holder {
-        node,
-        target_in_board_m: world.cable.x[node],
-        force_n: Vector3::zeros(),
-    }
-}
+mod common;
+use common::hold;
 
 /// Steps the world until `t_s`, moving every holder by `velocity` each step,
 /// recording the history as the cell does.
