@@ -355,6 +355,15 @@ fn read_task(path: &Path) -> Result<cablebt_core::Task> {
     Ok(read_task_file(path)?)
 }
 
+/// A line above the progress bar, or on stdout when the bar is hidden (not a terminal).
+fn say(bar: &indicatif::ProgressBar, line: String) {
+    if bar.is_hidden() {
+        println!("{line}");
+    } else {
+        bar.println(line);
+    }
+}
+
 struct RunArgs {
     task: PathBuf,
     board: Option<PathBuf>,
@@ -415,17 +424,20 @@ fn run(args: RunArgs) -> Result<()> {
             status,
             detail,
         } => {
-            bar.println(format!(
-                "t = {:7.2} s  {:<6} {:<12} {:?}{}",
-                event.time_s,
-                primitive.primitive,
-                primitive.fixture_id,
-                status,
-                detail
-                    .as_deref()
-                    .map(|d| format!(": {d}"))
-                    .unwrap_or_default()
-            ));
+            say(
+                &bar,
+                format!(
+                    "t = {:7.2} s  {:<6} {:<12} {:?}{}",
+                    event.time_s,
+                    primitive.primitive,
+                    primitive.fixture_id,
+                    status,
+                    detail
+                        .as_deref()
+                        .map(|d| format!(": {d}"))
+                        .unwrap_or_default()
+                ),
+            );
             bar.inc(1);
         }
         EventKind::NodeStatus {
@@ -434,14 +446,17 @@ fn run(args: RunArgs) -> Result<()> {
             status,
             detail,
             ..
-        } if args.verbose => bar.println(format!(
-            "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
-            event.time_s,
-            detail
-                .as_deref()
-                .map(|d| format!(" ({d})"))
-                .unwrap_or_default()
-        )),
+        } if args.verbose => say(
+            &bar,
+            format!(
+                "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
+                event.time_s,
+                detail
+                    .as_deref()
+                    .map(|d| format!(" ({d})"))
+                    .unwrap_or_default()
+            ),
+        ),
         _ => {}
     })?;
     bar.finish_and_clear();
