@@ -12,7 +12,7 @@
   <BehaviorTree ID="insert">
     <Sequence name="insert">
       <PlanInsert fixture="{fixture}" pregrasp="{pregrasp}" above="{above}" descend_m="{descend_m}"/>
-      <SubTree ID="follow_to" name="follow to the connector" target="{pregrasp}" grip_force_n="{grip_force_n}" release_force_n="{release_force_n}" tension_n="{tension_n}" step_m="{step_m}" max_cycles="{max_cycles}"/>
+      <SubTree ID="follow_to" name="follow to the connector" target="{pregrasp}" _autoremap="true"/>
       <CloseUntilGripForce name="grasp near the connector" force_n="{grip_force_n}"/>
       <MoveToPose name="above the socket" target="{above}"/>
       <RetryUntilSuccessful name="attempts, re-sampling the start" num_attempts="{max_attempts}">
@@ -121,7 +121,8 @@
     </Action>
     <Condition ID="TensionAbove">
       <MetadataFields><Metadata description="Succeeds while the shear along the cable (its tension, or a push along it) exceeds a threshold."/></MetadataFields>
-      <input_port name="threshold_n" type="double" default="0.8">Tension, N.</input_port>
+      <input_port name="threshold_n" type="double" default="0.8">Tension above the tare, N.</input_port>
+      <input_port name="offset_n" type="double" default="0">Tare subtracted first (from ReadTension), N.</input_port>
     </Condition>
     <Condition ID="TorqueSpike">
       <MetadataFields><Metadata description="Succeeds while the in-plane torque of the given sign, or its rate, exceeds a threshold."/></MetadataFields>

@@ -12,7 +12,7 @@
   <BehaviorTree ID="pivot">
     <Sequence name="pivot">
       <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" waypoint="{waypoint}" tilt_pose="{tilt_pose}" sweep_center="{sweep_center}" sweep_rad="{sweep_rad}" peg_center="{peg_center}" wrap_rad="{wrap_rad}"/>
-      <SubTree ID="follow_to" name="follow to the peg" target="{waypoint}" grip_force_n="{grip_force_n}" release_force_n="{release_force_n}" tension_n="{tension_n}" step_m="{step_m}" max_cycles="{max_cycles}"/>
+      <SubTree ID="follow_to" name="follow to the peg" target="{waypoint}" _autoremap="true"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <ReactiveSequence name="holding the cable">
         <Inverter>
@@ -113,7 +113,8 @@
     </Action>
     <Condition ID="TensionAbove">
       <MetadataFields><Metadata description="Succeeds while the shear along the cable (its tension, or a push along it) exceeds a threshold."/></MetadataFields>
-      <input_port name="threshold_n" type="double" default="0.8">Tension, N.</input_port>
+      <input_port name="threshold_n" type="double" default="0.8">Tension above the tare, N.</input_port>
+      <input_port name="offset_n" type="double" default="0">Tare subtracted first (from ReadTension), N.</input_port>
     </Condition>
     <Condition ID="TorqueSpike">
       <MetadataFields><Metadata description="Succeeds while the in-plane torque of the given sign, or its rate, exceeds a threshold."/></MetadataFields>

@@ -460,13 +460,19 @@ pub struct SlideAlongCable {
 
 struct SlideRun {
     s: Streamer,
-    start: Isometry3<f64>,
-    delta: Vector3<f64>,
+    /// Where the TCP is commanded now (integrated, so steering bends the path).
+    pose: Isometry3<f64>,
+    /// Direction of travel in B when not steering by the cable.
+    toward: Vector3<f64>,
+    speed_m_per_s: f64,
+    travelled_m: f64,
+    length_m: f64,
     correction_m: f64,
 }
 
 impl Leaf for SlideAlongCable {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let steer: f64 = ctx.input("steer_gain_rad_per_s_per_m")?;
         if self.run.is_none() {
             let start = ctx.motion_start()?;
             let target: Isometry3<f64> = ctx.input("target")?;
@@ -474,15 +480,22 @@ impl Leaf for SlideAlongCable {
             let v = speed(ctx, "speed_m_per_s", 0.8 * max_linear_speed())?;
             let to_target = target.translation.vector - start.translation.vector;
             let d = to_target.norm();
-            let delta = if d < 1e-9 {
+            // Steering by the cable, the slide runs its whole step along the
+            // tool's x, which turns with the cable; otherwise straight to the
+            // target, at most a step.
+            let length = if steer != 0.0 { step } else { step.min(d) };
+            let toward = if d < 1e-9 {
                 Vector3::zeros()
             } else {
-                to_target * (step.min(d) / d)
+                to_target / d
             };
             self.run = Some(SlideRun {
-                s: Streamer::new(delta.norm() / v, start),
-                start,
-                delta,
+                s: Streamer::new(length / v, start),
+                pose: start,
+                toward,
+                speed_m_per_s: v,
+                travelled_m: 0.0,
+                length_m: length,
                 correction_m: 0.0,
             });
         }
@@ -492,23 +505,38 @@ impl Leaf for SlideAlongCable {
         let Some(r) = self.run.as_mut() else {
             return Ok(NodeStatus::Failure);
         };
-        let streaming = r.s.t_s < r.s.duration_s || r.s.t_s == 0.0;
-        let p = r.s.advance(ctx.dt_s);
-        if streaming {
+        if r.travelled_m < r.length_m {
+            let dt = ctx.dt_s.max(0.0);
+            let ds = (r.speed_m_per_s * dt).min(r.length_m - r.travelled_m);
+            r.travelled_m += ds;
+            r.s.advance(dt);
+            let z_tool = r.pose.rotation * Vector3::z();
+            let mut dz = 0.0;
+            let mut yaw = 0.0;
             if touch.contact {
                 // Moving the tool by +d along T's z shifts the cable by -d in pad y.
                 let rate = (gain * touch.contact_center_m.y)
                     .clamp(-0.2 * max_linear_speed(), 0.2 * max_linear_speed());
-                r.correction_m = (r.correction_m + rate * ctx.dt_s).clamp(-max_corr, max_corr);
+                let next = (r.correction_m + rate * dt).clamp(-max_corr, max_corr);
+                dz = next - r.correction_m;
+                r.correction_m = next;
+                // The cable ahead bending toward the gel finger (T's +y) presses
+                // the pad ahead of its centre (pad x > 0): turn T's x toward +y,
+                // a positive turn about T's z.
+                yaw = (steer * touch.contact_center_m.x)
+                    .clamp(-max_angular_speed(), max_angular_speed())
+                    * dt;
             }
-            let z_tool = r.start.rotation * Vector3::z();
-            let pos = r.start.translation.vector + r.delta * p + z_tool * r.correction_m;
-            r.s.stream(
-                ctx,
-                Isometry3::from_parts(Translation3::from(pos), r.start.rotation),
-            )?;
-        }
-        if streaming || p < 1.0 {
+            let along = if steer != 0.0 {
+                r.pose.rotation * Vector3::x()
+            } else {
+                r.toward
+            };
+            let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
+            let pos = r.pose.translation.vector + along * ds + z_tool * dz;
+            r.pose = Isometry3::from_parts(Translation3::from(pos), r.pose.rotation * turn);
+            let pose = r.pose;
+            r.s.stream(ctx, pose)?;
             return Ok(NodeStatus::Running);
         }
         let out = r.s.settle(ctx, 0.002, 1.0);
@@ -522,6 +550,23 @@ impl Leaf for SlideAlongCable {
         self.run = None;
         stop_arm(ctx);
     }
+}
+
+/// Writes the measured tool x axis (where a held cable runs), levelled into the
+/// board plane, to `direction`.
+#[derive(Default)]
+pub struct ReadToolHeading;
+
+impl Leaf for ReadToolHeading {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let x = ctx.tcp_in_board()?.rotation * Vector3::x();
+        let level = Vector3::new(x.x, x.y, 0.0);
+        let direction = level.try_normalize(1e-9).unwrap_or_else(Vector3::x);
+        ctx.output("direction", direction)?;
+        Ok(NodeStatus::Success)
+    }
+
+    fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
 }
 
 /// Writes the measured TCP pose (in B) to `pose` (the hand-off between
@@ -652,16 +697,28 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
         || Box::new(HybridForceMotion::default())));
 
     lib.add(NodeSpec::leaf("SlideAlongCable", NodeCategory::Action,
-        "Slides the fingers along the cable toward a target by at most one step, keeping the cable centred on the pad.",
+        "Slides the fingers along the cable by one step: toward a target, or (with a steering gain) along the tool's x turned by the felt cable, keeping it centred on the pad.",
         vec![
             PortSpec::input("target", Pose3, None, "Where the grasp point should end up, in B."),
             PortSpec::input("step_m", Float, Some("0.03"), "Longest slide this activation, m."),
             speed("0.02"),
             PortSpec::input("centring_gain_per_s", Float, Some("2.0"), "Tool-z velocity per metre of contact offset, 1/s."),
             PortSpec::input("max_correction_m", Float, Some("0.004"), "Largest centring correction along the tool's z, m."),
+            PortSpec::input("steer_gain_rad_per_s_per_m", Float, Some("0"), "Yaw rate per metre of contact-centre offset along the pad's x, rad/s/m (0: slide straight to the target)."),
         ],
         || Box::new(SlideAlongCable::default())));
 
+    lib.add(NodeSpec::leaf(
+        "ReadToolHeading",
+        NodeCategory::Action,
+        "Writes the measured tool x axis (where a held cable runs), in the board plane, to a blackboard entry.",
+        vec![PortSpec::output(
+            "direction",
+            V3,
+            "Unit direction of T's x levelled into B's plane.",
+        )],
+        || Box::new(ReadToolHeading),
+    ));
     lib.add(NodeSpec::leaf(
         "ReadTcpPose",
         NodeCategory::Action,

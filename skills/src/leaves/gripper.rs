@@ -122,24 +122,18 @@ gripper_operation_leaf!(CloseUntilGripForce);
 #[derive(Default)]
 pub struct OpenUntilGripForce {
     op: Option<Operation>,
+    start_width_m: Option<f64>,
 }
 
 impl OpenUntilGripForce {
     fn step(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         let threshold: f64 = ctx.input("force_n")?;
         let touch = ctx.tactile()?;
-        if touch.normal_force_n < threshold {
-            if self.op.take().is_some() {
-                ctx.rig.gripper.stop()?;
-            }
-            ctx.set_detail(format!(
-                "grip force {:.2} N < {threshold} N",
-                touch.normal_force_n
-            ));
-            return Ok(NodeStatus::Success);
-        }
+        // Always let go of the grasp first: a force reading already below the
+        // threshold must not leave the gripper squeezing.
         let Some(op) = &self.op else {
             let width: f64 = ctx.input("max_width_m")?;
+            self.start_width_m = Some(ctx.rig.gripper.state()?.width_m);
             self.op = Some(
                 ctx.rig
                     .gripper
@@ -147,18 +141,38 @@ impl OpenUntilGripForce {
             );
             return Ok(NodeStatus::Running);
         };
+        let opened = ctx.rig.gripper.state()?.width_m;
+        let started = self.start_width_m.unwrap_or(opened);
+        if touch.normal_force_n < threshold && opened > started + MIN_OPENING_M {
+            self.op = None;
+            self.start_width_m = None;
+            ctx.rig.gripper.stop()?;
+            ctx.set_detail(format!(
+                "grip force {:.2} N < {threshold} N at {:.2} mm",
+                touch.normal_force_n,
+                opened * 1e3
+            ));
+            return Ok(NodeStatus::Success);
+        }
         match finished(op)? {
             None => Ok(NodeStatus::Running),
             Some(_) => {
+                // Open to the widest allowed: loose enough whatever the reading.
                 self.op = None;
-                Err(LeafError::Failed(format!(
-                    "gripper opened fully with grip force still {:.2} N, not below {threshold} N",
+                self.start_width_m = None;
+                ctx.set_detail(format!(
+                    "opened to {:.2} mm (grip force {:.2} N)",
+                    opened * 1e3,
                     touch.normal_force_n
-                )))
+                ));
+                Ok(NodeStatus::Success)
             }
         }
     }
 }
+
+/// The least opening before a low force reading counts as let go, m.
+const MIN_OPENING_M: f64 = 0.0002;
 
 gripper_operation_leaf!(OpenUntilGripForce);
 

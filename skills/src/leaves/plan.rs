@@ -82,6 +82,26 @@ fn plan_follow(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     Ok(())
 }
 
+/// The heading (yaw of T's x in B) of a tool-down TCP pose.
+fn heading_of(tcp: &Isometry3<f64>) -> f64 {
+    let x = tcp.rotation * Vector3::x();
+    x.y.atan2(x.x)
+}
+
+fn plan_slides(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
+    let target: Isometry3<f64> = ctx.input("target")?;
+    let step: f64 = ctx.input::<f64>("step_m")?.abs().max(1e-3);
+    let tcp = ctx.tcp_in_board()?;
+    let to_target = (target.translation.vector - tcp.translation.vector).xy();
+    let d = to_target.norm();
+    let cycles = (d / step).ceil().max(0.0) as i64;
+    let dir = unit_or(to_target, planar(heading_of(&tcp)));
+    ctx.output("cycles", cycles)?;
+    ctx.output("toward", at(dir, 0.0))?;
+    ctx.output("back", at(-dir, 0.0))?;
+    Ok(())
+}
+
 fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let peg: Pose2D = ctx.input("fixture")?;
     let prev: Pose2D = ctx.input("prev_fixture")?;
@@ -223,6 +243,32 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
         };
     planner(
         lib,
+        "PlanSlides",
+        "Plans a follow's slides: how many steps of cable lie between the TCP and a target, in the plane.",
+        vec![
+            PortSpec::input(
+                "target",
+                Pose3,
+                None,
+                "Where the grasp point should end up, in B.",
+            ),
+            f("step_m", "0.03", "Length of one slide, m."),
+            PortSpec::output("cycles", Int, "Slides to make."),
+            PortSpec::output(
+                "toward",
+                V3,
+                "Unit direction from the TCP to the target in the plane, in B.",
+            ),
+            PortSpec::output(
+                "back",
+                V3,
+                "The opposite direction (back along the path), in B.",
+            ),
+        ],
+        plan_slides,
+    );
+    planner(
+        lib,
         "PlanFollow",
         "Plans the follow primitive: the grasp at the fixture's exit and the target toward the next fixture.",
         vec![
@@ -235,10 +281,10 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "grasp_offset_m",
-                "0.04",
+                "0.032",
                 "Grasp point's distance from the fixture centre along its +x, m.",
             ),
-            f("grasp_height_m", "0.006", "TCP height at the grasp, m."),
+            f("grasp_height_m", "0.001", "TCP height at the grasp, m."),
             f(
                 "approach_height_m",
                 "0.05",
@@ -246,7 +292,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "follow_height_m",
-                "0.02",
+                "0.001",
                 "TCP height at the end of the follow, m.",
             ),
             f(

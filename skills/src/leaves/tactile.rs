@@ -36,13 +36,16 @@ impl Leaf for Condition {
     fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
 }
 
-/// The shear component along the cable's axis in the pad, N (0 without contact).
+/// The shear component along the cable in the pad, N (0 without contact).
+///
+/// A cable held across the fingers runs along the pad's x (T's x): the fingers
+/// force it there, so the pad's x is a steadier axis than the contact ellipse's,
+/// whose angle is poorly defined for a short imprint at the pad's edge.
 pub fn tension_n(s: &TactileState) -> f64 {
     if !s.contact {
         return 0.0;
     }
-    let axis = Vector2::new(s.contact_angle_rad.cos(), s.contact_angle_rad.sin());
-    s.shear_n.dot(&axis).abs()
+    s.shear_n.dot(&Vector2::x()).abs()
 }
 
 fn grip_above(ctx: &mut LeafCtx<'_>) -> Result<(bool, String), LeafError> {
@@ -59,8 +62,12 @@ fn grip_below(ctx: &mut LeafCtx<'_>) -> Result<(bool, String), LeafError> {
 
 fn tension_above(ctx: &mut LeafCtx<'_>) -> Result<(bool, String), LeafError> {
     let t: f64 = ctx.input("threshold_n")?;
+    let offset: f64 = ctx.input("offset_n")?;
     let f = tension_n(&ctx.tactile()?);
-    Ok((f > t, format!("tension {f:.2} N vs {t} N")))
+    Ok((
+        f - offset > t,
+        format!("tension {f:.2} N ({offset:.2} N tare) vs {t} N"),
+    ))
 }
 
 fn torque_spike(ctx: &mut LeafCtx<'_>) -> Result<(bool, String), LeafError> {
@@ -130,7 +137,34 @@ fn tcp_near(ctx: &mut LeafCtx<'_>) -> Result<(bool, String), LeafError> {
     Ok((d <= tol, format!("TCP {:.1} mm from target", d * 1e3)))
 }
 
+/// Writes the tension the pad feels now to `tension_n` (a tare for
+/// `TensionAbove`'s `offset_n`).
+#[derive(Default)]
+pub struct ReadTension;
+
+impl Leaf for ReadTension {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let f = tension_n(&ctx.tactile()?);
+        ctx.output("tension_n", f)?;
+        ctx.set_detail(format!("tension {f:.2} N"));
+        Ok(NodeStatus::Success)
+    }
+
+    fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
+}
+
 pub(crate) fn register(lib: &mut NodeLibrary) {
+    lib.add(NodeSpec::leaf(
+        "ReadTension",
+        NodeCategory::Action,
+        "Writes the tension the pad feels now to a blackboard entry (a tare).",
+        vec![PortSpec::output(
+            "tension_n",
+            PortType::Float,
+            "The shear along the cable now, N.",
+        )],
+        || Box::new(ReadTension),
+    ));
     use PortType::{Float, Pose3, Text};
     let mut add = |name: &str, description: &str, ports: Vec<PortSpec>, eval: Eval| {
         lib.add(NodeSpec::leaf(
@@ -157,7 +191,15 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     add(
         "TensionAbove",
         "Succeeds while the shear along the cable (its tension, or a push along it) exceeds a threshold.",
-        vec![threshold("0.8", "Tension, N.")],
+        vec![
+            threshold("0.8", "Tension above the tare, N."),
+            PortSpec::input(
+                "offset_n",
+                Float,
+                Some("0"),
+                "Tare subtracted first (from ReadTension), N.",
+            ),
+        ],
         tension_above,
     );
     add(
