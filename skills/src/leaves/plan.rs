@@ -281,7 +281,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "grasp_offset_m",
-                "0.032",
+                "0.04",
                 "Grasp point's distance from the fixture centre along its +x, m.",
             ),
             f("grasp_height_m", "0.001", "TCP height at the grasp, m."),
@@ -292,7 +292,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "follow_height_m",
-                "0.001",
+                "0.02",
                 "TCP height at the end of the follow, m.",
             ),
             f(
