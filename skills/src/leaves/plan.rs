@@ -94,13 +94,18 @@ fn plan_slides(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let tcp = ctx.tcp_in_board()?;
     let to_target = (target.translation.vector - tcp.translation.vector).xy();
     let d = to_target.norm();
-    let cycles = (d / step).ceil().max(0.0) as i64;
+    // A distance of a whole number of steps is that many slides: without the
+    // tolerance, 0.08 / 0.02 rounds up to 5 and the last slide overshoots.
+    let cycles = (d / step - SLIDE_COUNT_TOLERANCE).ceil().max(0.0) as i64;
     let dir = unit_or(to_target, planar(heading_of(&tcp)));
     ctx.output("cycles", cycles)?;
     ctx.output("toward", at(dir, 0.0))?;
     ctx.output("back", at(-dir, 0.0))?;
     Ok(())
 }
+
+/// Slack in the count of slides for floating-point error in distance / step.
+const SLIDE_COUNT_TOLERANCE: f64 = 1e-9;
 
 fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let peg: Pose2D = ctx.input("fixture")?;

@@ -434,3 +434,43 @@ pub fn reached(
         .iter()
         .any(|e| ids.contains(&e.node_id) && e.status == status)
 }
+
+/// The trace as `(time, node name, status)`, for assertions on the order of
+/// transitions and for failure messages.
+pub fn named_trace(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+) -> Vec<(f64, String, NodeStatus)> {
+    trace
+        .iter()
+        .map(|e| {
+            let name = def
+                .nodes()
+                .iter()
+                .find(|n| n.id == e.node_id)
+                .map(|n| n.name.clone())
+                .unwrap_or_default();
+            (e.time_s, name, e.status)
+        })
+        .collect()
+}
+
+/// How often the node(s) named `name` reached `status` in `trace`.
+pub fn count_reached(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+    status: NodeStatus,
+) -> usize {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    trace
+        .iter()
+        .filter(|e| ids.contains(&e.node_id) && e.status == status)
+        .count()
+}

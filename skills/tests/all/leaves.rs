@@ -10,7 +10,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::harness::{arm_calls, gripper_calls, run, streamed_in_board, tick_n};
 
 /// A tree of `body` with the standard leaves on `mock`.
-fn leaf_tree(mock: &MockRig, body: &str) -> Tree {
+pub fn leaf_tree(mock: &MockRig, body: &str) -> Tree {
     let nodes = NodeLibrary::standard();
     let names: Vec<&str> = nodes
         .specs()
@@ -26,7 +26,7 @@ fn leaf_tree(mock: &MockRig, body: &str) -> Tree {
     Tree::new(&trees.tree_def("main").unwrap(), &nodes, mock.rig()).unwrap()
 }
 
-fn touching(f: impl FnOnce(&mut TactileState)) -> TactileState {
+pub fn touching(f: impl FnOnce(&mut TactileState)) -> TactileState {
     let mut s = TactileState {
         contact: true,
         normal_force_n: 1.0,
@@ -61,19 +61,41 @@ fn tactile_conditions_answer_on_scripted_states() {
             touching(|s| s.normal_force_n = 0.5),
             Failure,
         ),
-        // Tension is the shear along the cable: here the cable runs along pad y.
+        // Tension is the shear along the pad's x, where the fingers hold the
+        // cable, whatever the contact ellipse's angle says, of either sign.
+        (
+            r#"<TensionAbove threshold_n="0.8"/>"#,
+            touching(|s| s.shear_n = Vector2::new(1.0, 0.3)),
+            Success,
+        ),
+        (
+            r#"<TensionAbove threshold_n="0.8"/>"#,
+            touching(|s| s.shear_n = Vector2::new(-1.0, 0.0)),
+            Success,
+        ),
         (
             r#"<TensionAbove threshold_n="0.8"/>"#,
             touching(|s| {
                 s.contact_angle_rad = std::f64::consts::FRAC_PI_2;
-                s.shear_n = Vector2::new(0.0, -1.0)
+                s.shear_n = Vector2::new(0.5, -1.0)
             }),
-            Success,
+            Failure,
         ),
         (
             r#"<TensionAbove threshold_n="0.8"/>"#,
             touching(|s| s.shear_n = Vector2::new(0.0, -1.0)),
             Failure,
+        ),
+        // The tare is subtracted first.
+        (
+            r#"<TensionAbove threshold_n="0.8" offset_n="1.0"/>"#,
+            touching(|s| s.shear_n = Vector2::new(1.5, 0.0)),
+            Failure,
+        ),
+        (
+            r#"<TensionAbove threshold_n="0.8" offset_n="0.5"/>"#,
+            touching(|s| s.shear_n = Vector2::new(1.5, 0.0)),
+            Success,
         ),
         (
             r#"<TensionAbove threshold_n="0.8"/>"#,

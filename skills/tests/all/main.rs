@@ -8,6 +8,8 @@ mod assembly;
 mod control;
 mod harness;
 mod leaves;
+mod leaves_follow;
 mod loader;
 mod primitives;
+mod primitives_old;
 mod trees;
