@@ -474,3 +474,89 @@ pub fn count_reached(
         .filter(|e| ids.contains(&e.node_id) && e.status == status)
         .count()
 }
+
+/// [`run`], calling `hook` with the mock and the time before every tick (a
+/// test's hand in the world: a part that slips out, a part that comes back).
+pub fn run_hooked(
+    mock: &MockRig,
+    tree: &mut Tree,
+    dt_s: f64,
+    max_s: f64,
+    mut hook: impl FnMut(&MockRig, f64),
+) -> (NodeStatus, f64) {
+    let start = mock.clock.now_s();
+    let mut t = start;
+    loop {
+        t += dt_s;
+        mock.clock.advance_to(t).unwrap();
+        hook(mock, t);
+        let s = tree.tick(t, dt_s);
+        if s.is_done() {
+            return (s, t);
+        }
+        assert!(
+            t - start < max_s,
+            "the tree never finished within {max_s} s of mock time"
+        );
+    }
+}
+
+/// The streamed targets (in B) of each activation of the node(s) named `name`:
+/// those streamed from the tick it went Running up to, not including, the tick
+/// it finished or was halted (a motion never streams in the tick it ends).
+pub fn activations(
+    mock: &MockRig,
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+) -> Vec<Vec<Isometry3<f64>>> {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    let streamed = streamed_in_board(mock);
+    let mut out = Vec::new();
+    let mut from: Option<f64> = None;
+    for e in trace.iter().filter(|e| ids.contains(&e.node_id)) {
+        match (e.status, from) {
+            (NodeStatus::Running, None) => from = Some(e.time_s),
+            (NodeStatus::Running, Some(_)) => {}
+            (_, Some(t0)) => {
+                out.push(
+                    streamed
+                        .iter()
+                        .filter(|(t, _)| *t >= t0 - 1e-9 && *t < e.time_s - 1e-9)
+                        .map(|(_, p)| *p)
+                        .collect(),
+                );
+                from = None;
+            }
+            (_, None) => {}
+        }
+    }
+    out
+}
+
+/// The times the node(s) named `name` reached `status`.
+pub fn times_reached(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+    status: NodeStatus,
+) -> Vec<f64> {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    trace
+        .iter()
+        .filter(|e| ids.contains(&e.node_id) && e.status == status)
+        .map(|e| e.time_s)
+        .collect()
+}

@@ -11,5 +11,4 @@ mod leaves;
 mod leaves_follow;
 mod loader;
 mod primitives;
-mod primitives_old;
 mod trees;
