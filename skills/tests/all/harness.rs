@@ -363,26 +363,6 @@ pub fn streamed_in_board(mock: &MockRig) -> Vec<(f64, Isometry3<f64>)> {
         .collect()
 }
 
-/// The streamed targets after the `n`-th accepted call of kind `call` (0-based).
-pub fn streamed_after(mock: &MockRig, call: ArmCall, n: usize) -> Vec<Isometry3<f64>> {
-    let board_from_base = cablebt_skills::geometry::board_from_base();
-    let cmds = mock.arm.commands();
-    let start = cmds
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.command.call() == call)
-        .nth(n)
-        .map(|(i, _)| i)
-        .unwrap_or_else(|| panic!("no {call:?} number {n}"));
-    cmds[start..]
-        .iter()
-        .filter_map(|c| match c.command {
-            ArmCommand::StreamPose(p) => Some(board_from_base * p),
-            _ => None,
-        })
-        .collect()
-}
-
 /// Asserts no two consecutive streamed targets imply a TCP speed above the
 /// spec's limits, and returns the largest linear and angular speeds seen.
 pub fn assert_within_speed_limits(mock: &MockRig) -> (f64, f64) {
@@ -501,6 +481,9 @@ pub fn run_hooked(
     }
 }
 
+/// The streamed targets (in B) of each activation of a node, in order.
+pub type Activations = Vec<Vec<Isometry3<f64>>>;
+
 /// The streamed targets (in B) of each activation of the node(s) named `name`:
 /// those streamed from the tick it went Running up to, not including, the tick
 /// it finished or was halted (a motion never streams in the tick it ends).
@@ -509,7 +492,7 @@ pub fn activations(
     trace: &[cablebt_skills::TraceEvent],
     def: &TreeDef,
     name: &str,
-) -> Vec<Vec<Isometry3<f64>>> {
+) -> Activations {
     let ids: Vec<u32> = def
         .nodes()
         .iter()

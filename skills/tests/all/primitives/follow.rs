@@ -7,11 +7,11 @@ use std::sync::atomic::Ordering;
 use cablebt_hw::mock::{GripperCommand, MockRig};
 use cablebt_hw::{ArmCall, Gripper, GripperCall};
 use cablebt_skills::{NodeStatus, PortValue, Tree, TreeDef};
-use nalgebra::{Isometry3, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 
 use super::{Cable, DT, displacement, heading, walked};
 use crate::harness::{
-    activations, arm_calls, assert_within_speed_limits, count_reached, gripper_calls,
+    Activations, activations, arm_calls, assert_within_speed_limits, count_reached, gripper_calls,
     gripper_commands, holding_at, named_trace, pose_literal, run, run_hooked, shipped,
     tcp_in_board, times_reached, tool_down_at,
 };
@@ -176,7 +176,7 @@ fn follow_pulls_at_most_pull_max_when_the_cable_stays_slack() {
 
 /// Two steered slides with the contact centre `pad_x` along the pad's x while
 /// loosened; the slides' and pulls' targets.
-fn steered(pad_x: f64) -> (Vec<Vec<Isometry3<f64>>>, Vec<Vec<Isometry3<f64>>>) {
+fn steered(pad_x: f64) -> (Activations, Activations) {
     let mock = MockRig::new();
     let mut cable = Cable::from(Vector2::new(0.10, 0.20));
     cable.loose_centre_m = Vector2::new(pad_x, 0.0);
