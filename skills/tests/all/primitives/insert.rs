@@ -379,3 +379,58 @@ fn insert_flips_a_wrong_way_plug_and_tries_again() {
         "explored again after the flip"
     );
 }
+
+/// The issue: "follow the cable to the plug and feel where the overmould
+/// begins (the contact ellipse changes), grasp a known distance behind it".
+/// Two cables whose overmould begins 1 cm apart must be grasped 1 cm apart.
+/// Today the grasp is at a fixed point before the socket, whatever is felt.
+#[test]
+#[ignore = "not yet in the tree: the grasp point is planned, not found by feeling the overmould"]
+fn insert_grasps_a_known_distance_behind_the_felt_overmould() {
+    let grasp_x = |overmould_x: f64| -> f64 {
+        let mock = MockRig::new();
+        let start = tool_down_at(0.35, 0.20, 0.02, 0.0);
+        holding_at(&mock, &start);
+        let cable = Cable::from(Vector2::new(0.30, 0.20));
+        cable.script(&mock, move |_, arm, _, st| {
+            let p = tcp_in_board(arm).translation.vector;
+            if st.contact && p.x >= overmould_x {
+                // The overmould: a wider, longer imprint.
+                st.contact_area_m2 *= 3.0;
+                st.contact_angle_rad = std::f64::consts::FRAC_PI_2;
+            }
+        });
+        let start = pose_literal(&start);
+        let (mut tree, def) = shipped(
+            &mock,
+            "insert",
+            &[
+                ("fixture", "0.45;0.20;0"),
+                ("prev_fixture", "0.30;0.20;0"),
+                ("next_fixture", "0.45;0.20;0"),
+                ("start_pose", start.as_str()),
+                ("end_pose", "{end}"),
+                ("max_attempts", "1"),
+                ("explore_s", "0.2"),
+            ],
+        );
+        run(&mock, &mut tree, DT, 60.0);
+        let trace = tree.drain_trace();
+        let t = times_reached(
+            &trace,
+            &def,
+            "grasp near the connector",
+            NodeStatus::Success,
+        )[0];
+        streamed_in_board(&mock)
+            .into_iter()
+            .rfind(|(ts, _)| *ts <= t)
+            .map(|(_, p)| p.translation.x)
+            .unwrap()
+    };
+    let (a, b) = (grasp_x(0.41), grasp_x(0.42));
+    assert!(
+        ((b - a) - 0.01).abs() < 0.002,
+        "grasped at {a} and {b} m for overmoulds at 0.41 and 0.42 m"
+    );
+}

@@ -219,3 +219,75 @@ fn slot_checks_the_cable_is_seated_before_letting_go() {
         "not let go"
     );
 }
+
+/// The issue's hand-offs: "a re-tension branch catches a cable that slackened
+/// between primitives (the paper's failure mode C)". Here the cable from the
+/// previous fixture has 12 cm of slack at the start, 1.5 cm more than the move
+/// above the slot takes up; the slot must take the rest up (pull until the
+/// tension rises) before it lays the cable into the channel. Today it descends
+/// with the cable slack.
+#[test]
+#[ignore = "not yet in the tree: no re-tension branch before the descent"]
+fn slot_retensions_a_slack_cable_before_descending() {
+    let mock = MockRig::new();
+    let start = tool_down_at(0.25, 0.20, 0.05, 0.0);
+    holding_at(&mock, &start);
+    let mut cable = super::Cable::from(nalgebra::Vector2::new(0.15, 0.20));
+    cable.slack_m = 0.12;
+    let felt = std::sync::Arc::new(Mutex::new(Vec::<(f64, f64)>::new()));
+    let log = felt.clone();
+    cable.script(&mock, move |t, _, _, st| log.lock().push((t, st.shear_n.x)));
+    let start = pose_literal(&start);
+    let (mut tree, def) = shipped(
+        &mock,
+        "slot",
+        &[
+            ("fixture", "0.30;0.20;0"),
+            ("prev_fixture", "0.15;0.20;0"),
+            ("next_fixture", "0.45;0.20;0"),
+            ("start_pose", start.as_str()),
+            ("end_pose", "{end}"),
+        ],
+    );
+    let (status, _) = run(&mock, &mut tree, DT, 60.0);
+    assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
+    let trace = tree.drain_trace();
+    let t_down =
+        crate::harness::times_reached(&trace, &def, "down into the slot", NodeStatus::Running)[0];
+    let tension = felt
+        .lock()
+        .iter()
+        .rfind(|(t, _)| *t <= t_down)
+        .map(|(_, f)| *f)
+        .unwrap_or(0.0);
+    assert!(tension > 0.5, "descended with {tension} N on the cable");
+}
+
+/// The issue: "plan the entry line from the slot's pose and the previous
+/// fixture, bring the cable there by following it". Today the slot carries the
+/// held cable to the entry pose in one move, without following it (no loosen
+/// and regrip on the way).
+#[test]
+#[ignore = "not yet in the tree: the slot does not follow the cable to its entry line"]
+fn slot_follows_the_cable_to_its_entry_line() {
+    let (mock, mut tree, def, status) = slot(None, None, &[]);
+    assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
+    let trace = tree.drain_trace();
+    let t_above = crate::harness::times_reached(
+        &trace,
+        &def,
+        "above the slot, along its axis",
+        NodeStatus::Running,
+    )[0];
+    let before: Vec<GripperCall> = mock
+        .gripper
+        .commands()
+        .iter()
+        .filter(|c| c.t_s <= t_above)
+        .map(|c| c.command.call())
+        .collect();
+    assert!(
+        before.contains(&GripperCall::Release) && before.contains(&GripperCall::Grasp),
+        "followed (loosened and regripped) on the way: {before:?}"
+    );
+}
