@@ -363,26 +363,6 @@ pub fn streamed_in_board(mock: &MockRig) -> Vec<(f64, Isometry3<f64>)> {
         .collect()
 }
 
-/// The streamed targets after the `n`-th accepted call of kind `call` (0-based).
-pub fn streamed_after(mock: &MockRig, call: ArmCall, n: usize) -> Vec<Isometry3<f64>> {
-    let board_from_base = cablebt_skills::geometry::board_from_base();
-    let cmds = mock.arm.commands();
-    let start = cmds
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.command.call() == call)
-        .nth(n)
-        .map(|(i, _)| i)
-        .unwrap_or_else(|| panic!("no {call:?} number {n}"));
-    cmds[start..]
-        .iter()
-        .filter_map(|c| match c.command {
-            ArmCommand::StreamPose(p) => Some(board_from_base * p),
-            _ => None,
-        })
-        .collect()
-}
-
 /// Asserts no two consecutive streamed targets imply a TCP speed above the
 /// spec's limits, and returns the largest linear and angular speeds seen.
 pub fn assert_within_speed_limits(mock: &MockRig) -> (f64, f64) {
@@ -433,4 +413,133 @@ pub fn reached(
     trace
         .iter()
         .any(|e| ids.contains(&e.node_id) && e.status == status)
+}
+
+/// The trace as `(time, node name, status)`, for assertions on the order of
+/// transitions and for failure messages.
+pub fn named_trace(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+) -> Vec<(f64, String, NodeStatus)> {
+    trace
+        .iter()
+        .map(|e| {
+            let name = def
+                .nodes()
+                .iter()
+                .find(|n| n.id == e.node_id)
+                .map(|n| n.name.clone())
+                .unwrap_or_default();
+            (e.time_s, name, e.status)
+        })
+        .collect()
+}
+
+/// How often the node(s) named `name` reached `status` in `trace`.
+pub fn count_reached(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+    status: NodeStatus,
+) -> usize {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    trace
+        .iter()
+        .filter(|e| ids.contains(&e.node_id) && e.status == status)
+        .count()
+}
+
+/// [`run`], calling `hook` with the mock and the time before every tick (a
+/// test's hand in the world: a part that slips out, a part that comes back).
+pub fn run_hooked(
+    mock: &MockRig,
+    tree: &mut Tree,
+    dt_s: f64,
+    max_s: f64,
+    mut hook: impl FnMut(&MockRig, f64),
+) -> (NodeStatus, f64) {
+    let start = mock.clock.now_s();
+    let mut t = start;
+    loop {
+        t += dt_s;
+        mock.clock.advance_to(t).unwrap();
+        hook(mock, t);
+        let s = tree.tick(t, dt_s);
+        if s.is_done() {
+            return (s, t);
+        }
+        assert!(
+            t - start < max_s,
+            "the tree never finished within {max_s} s of mock time"
+        );
+    }
+}
+
+/// The streamed targets (in B) of each activation of a node, in order.
+pub type Activations = Vec<Vec<Isometry3<f64>>>;
+
+/// The streamed targets (in B) of each activation of the node(s) named `name`:
+/// those streamed from the tick it went Running up to, not including, the tick
+/// it finished or was halted (a motion never streams in the tick it ends).
+pub fn activations(
+    mock: &MockRig,
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+) -> Activations {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    let streamed = streamed_in_board(mock);
+    let mut out = Vec::new();
+    let mut from: Option<f64> = None;
+    for e in trace.iter().filter(|e| ids.contains(&e.node_id)) {
+        match (e.status, from) {
+            (NodeStatus::Running, None) => from = Some(e.time_s),
+            (NodeStatus::Running, Some(_)) => {}
+            (_, Some(t0)) => {
+                out.push(
+                    streamed
+                        .iter()
+                        .filter(|(t, _)| *t >= t0 - 1e-9 && *t < e.time_s - 1e-9)
+                        .map(|(_, p)| *p)
+                        .collect(),
+                );
+                from = None;
+            }
+            (_, None) => {}
+        }
+    }
+    out
+}
+
+/// The times the node(s) named `name` reached `status`.
+pub fn times_reached(
+    trace: &[cablebt_skills::TraceEvent],
+    def: &TreeDef,
+    name: &str,
+    status: NodeStatus,
+) -> Vec<f64> {
+    let ids: Vec<u32> = def
+        .nodes()
+        .iter()
+        .filter(|n| n.name == name)
+        .map(|n| n.id)
+        .collect();
+    assert!(!ids.is_empty(), "no node named {name:?}");
+    trace
+        .iter()
+        .filter(|e| ids.contains(&e.node_id) && e.status == status)
+        .map(|e| e.time_s)
+        .collect()
 }

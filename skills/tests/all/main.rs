@@ -8,6 +8,7 @@ mod assembly;
 mod control;
 mod harness;
 mod leaves;
+mod leaves_follow;
 mod loader;
 mod primitives;
 mod trees;
