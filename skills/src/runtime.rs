@@ -533,9 +533,22 @@ struct Scope {
     local: HashMap<String, usize>,
     remap: HashMap<String, PortRef>,
     autoremap: bool,
+    /// With `_autoremap`, the declared defaults, used only when the parent has
+    /// no entry of the same name (BehaviorTree.CPP's rule: a parent's value wins).
+    defaults: HashMap<String, String>,
 }
 
 impl Binder {
+    /// Whether `key` means something in `scope` (a local entry, a remapping, a
+    /// default, or, through `_autoremap`, an entry of its parent).
+    fn has(&self, scope: usize, key: &str) -> bool {
+        let s = &self.scopes[scope];
+        s.local.contains_key(key)
+            || s.remap.contains_key(key)
+            || s.defaults.contains_key(key)
+            || (s.autoremap && s.parent.is_some_and(|p| self.has(p, key)))
+    }
+
     fn resolve(&mut self, scope: usize, key: &str) -> usize {
         if let Some(&slot) = self.scopes[scope].local.get(key) {
             return slot;
@@ -546,7 +559,19 @@ impl Binder {
             (Some(PortRef::Literal(text)), _) => {
                 self.new_slot(scope, key, Some(PortValue::Text(text)))
             }
-            (None, Some(p)) if self.scopes[scope].autoremap => self.resolve(p, key),
+            (None, Some(p)) if self.scopes[scope].autoremap => {
+                match self.scopes[scope].defaults.get(key).cloned() {
+                    Some(default) if !self.has(p, key) => match parse_port_ref(&default) {
+                        Ok(PortRef::Key(parent_key)) => self.resolve(p, &parent_key),
+                        Ok(PortRef::Literal(text)) => {
+                            self.new_slot(scope, key, Some(PortValue::Text(text)))
+                        }
+                        // Checked when the tree was built.
+                        Err(_) => self.new_slot(scope, key, Some(PortValue::Text(default))),
+                    },
+                    _ => self.resolve(p, key),
+                }
+            }
             _ => self.new_slot(scope, key, None),
         };
         self.scopes[scope].local.insert(key.to_string(), slot);
@@ -585,6 +610,7 @@ impl Tree {
                 local: HashMap::new(),
                 remap: HashMap::new(),
                 autoremap: false,
+                defaults: HashMap::new(),
             }],
             bb: Blackboard::default(),
         };
@@ -608,6 +634,7 @@ impl Tree {
                 }
                 let model = def.subtree_models.get(&info.kind);
                 let mut remap = HashMap::new();
+                let mut defaults = HashMap::new();
                 let given: Vec<(String, String)> = info.ports.clone();
                 for (k, v) in &given {
                     let r = parse_port_ref(v).map_err(|problem| BuildError::Port {
@@ -621,6 +648,20 @@ impl Tree {
                 if let Some(model) = model {
                     for p in &model.ports {
                         if remap.contains_key(&p.name) {
+                            continue;
+                        }
+                        if dn.autoremap {
+                            // Decided when the port is first bound: the parent's
+                            // entry if it has one, else this default.
+                            if let Some(d) = &p.default {
+                                parse_port_ref(d).map_err(|problem| BuildError::Port {
+                                    node_id: id,
+                                    kind: info.kind.clone(),
+                                    port: p.name.clone(),
+                                    problem,
+                                })?;
+                                defaults.insert(p.name.clone(), d.clone());
+                            }
                             continue;
                         }
                         match &p.default {
@@ -660,6 +701,7 @@ impl Tree {
                     local: HashMap::new(),
                     remap,
                     autoremap: dn.autoremap,
+                    defaults,
                 });
                 scope_of[info.children[0] as usize] = binder.scopes.len() - 1;
                 (Exec::Native, Vec::new())
