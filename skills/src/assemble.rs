@@ -35,6 +35,13 @@ pub fn assemble(task: &Task, trees: &TreeLibrary) -> Result<TreeDef, AssemblyErr
     assemble_with(task, trees, &AssemblyOptions::default())
 }
 
+/// The clamp's cable exit of a START fixture at `pose`, in B (x, y).
+fn start_exit(pose: &Pose2D) -> (f64, f64) {
+    let [ex, ey, _] = cablebt_core::spec::start::CABLE_EXIT_IN_FIXTURE_M;
+    let (s, c) = pose.yaw.sin_cos();
+    (pose.x + c * ex - s * ey, pose.y + s * ex + c * ey)
+}
+
 fn pose_text(p: &Pose2D) -> String {
     PortValue::Pose2D(*p).to_text()
 }
@@ -44,7 +51,8 @@ fn pose_text(p: &Pose2D) -> String {
 /// The main tree is a Sequence: `ReadTcpPose` writes `{handoff_0}`, then route
 /// entry `i` runs its primitive with `start_pose="{handoff_i}"` and
 /// `end_pose="{handoff_<i+1>}"`, its fixture's pose, its neighbours' poses and,
-/// for a pivot, its wrap. Only ports the primitive declares are passed.
+/// for a pivot, its wrap, and the library's parameters for the primitive (see
+/// [`TreeLibrary::with_params`]). Only ports the primitive declares are passed.
 pub fn assemble_with(
     task: &Task,
     trees: &TreeLibrary,
@@ -56,7 +64,20 @@ pub fn assemble_with(
     let n = task.route.len();
     let mut body = String::new();
     let mut entries = Vec::new();
+    // The planned route's length from the clamp's exit to each entry's previous
+    // fixture (through the fixtures' centres), for trees that plan from it.
+    let mut arc_to_prev = 0.0;
+    let mut arc_here = 0.0;
     for (i, fixture) in task.route.iter().enumerate() {
+        if i > 0 {
+            let from = if i == 1 {
+                start_exit(&task.route[0].pose)
+            } else {
+                (task.route[i - 1].pose.x, task.route[i - 1].pose.y)
+            };
+            arc_to_prev = arc_here;
+            arc_here += (fixture.pose.x - from.0).hypot(fixture.pose.y - from.1);
+        }
         let kind = fixture
             .kind
             .ok_or_else(|| AssemblyError::MissingFixtureType {
@@ -76,6 +97,7 @@ pub fn assemble_with(
             ("start_pose", format!("{{handoff_{i}}}")),
             ("end_pose", format!("{{handoff_{}}}", i + 1)),
             ("seed", options.seed.to_string()),
+            ("route_arc_m", format!("{arc_to_prev:?}")),
         ];
         if kind == FixtureType::Pivot {
             let wrap = fixture.wrap.ok_or_else(|| AssemblyError::MissingWrap {
@@ -95,6 +117,10 @@ pub fn assemble_with(
             .iter()
             .filter(|(k, _)| declared.iter().any(|p| p.name == *k))
         {
+            attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
+        }
+        // The parameter file's values (checked when the library took them).
+        for (k, v) in trees.subtree_params(primitive) {
             attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
         }
         let name = format!("route[{i}] {primitive} {}", fixture.id);

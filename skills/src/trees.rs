@@ -7,6 +7,7 @@ use std::path::Path;
 use crate::def::{DefNode, TreeDef};
 use crate::error::{AssemblyError, LoadError, LoadErrorKind as K};
 use crate::library::{NodeLibrary, SkillInfo};
+use crate::params::{ASSEMBLY_PORTS, ParamSet, ParamsError, TreeParams, value_text};
 use crate::ports::{PortDirection, PortRef, PortSpec, PortValue, parse_port_ref};
 use crate::xml::{ModelEntry, TreeTemplate, XNode, parse_file};
 use crate::{NodeCategory, NodeId, NodeInfo};
@@ -23,6 +24,28 @@ pub(crate) const BUILTIN_TREES: &[(&str, &str)] = &[
     ("trees/insert.xml", include_str!("../../trees/insert.xml")),
 ];
 
+/// The open-loop baseline's trees (`trees/baseline/`), the same subtree IDs and
+/// interface ports as the tactile ones. The test
+/// `builtin_baseline_list_matches_its_dir` keeps this list equal to the folder.
+pub(crate) const BUILTIN_BASELINE_TREES: &[(&str, &str)] = &[
+    (
+        "trees/baseline/follow.xml",
+        include_str!("../../trees/baseline/follow.xml"),
+    ),
+    (
+        "trees/baseline/pivot.xml",
+        include_str!("../../trees/baseline/pivot.xml"),
+    ),
+    (
+        "trees/baseline/slot.xml",
+        include_str!("../../trees/baseline/slot.xml"),
+    ),
+    (
+        "trees/baseline/insert.xml",
+        include_str!("../../trees/baseline/insert.xml"),
+    ),
+];
+
 /// A subtree's declared interface (from a `<TreeNodesModel>` `<SubTree>` entry).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct SubtreeModel {
@@ -37,12 +60,26 @@ pub struct TreeLibrary {
     sources: Vec<(String, String)>,
     trees: BTreeMap<String, TreeTemplate>,
     subtree_models: BTreeMap<String, SubtreeModel>,
+    /// Checked parameter values by subtree ID: (port, text), from the file.
+    params: BTreeMap<String, Vec<(String, String)>>,
+    /// The parameter file the values came from (empty: none).
+    params_file: String,
 }
 
 impl TreeLibrary {
     /// The shipped trees (`trees/*.xml`, embedded at build time).
     pub fn builtin(nodes: &NodeLibrary) -> Result<Self, LoadError> {
         let sources = BUILTIN_TREES
+            .iter()
+            .map(|(f, t)| (f.to_string(), t.to_string()))
+            .collect::<Vec<_>>();
+        Self::from_sources(&sources, nodes)
+    }
+
+    /// The open-loop baseline's trees (`trees/baseline/*.xml`, embedded at build
+    /// time): the same primitive IDs and interface ports, no tactile condition.
+    pub fn builtin_baseline(nodes: &NodeLibrary) -> Result<Self, LoadError> {
+        let sources = BUILTIN_BASELINE_TREES
             .iter()
             .map(|(f, t)| (f.to_string(), t.to_string()))
             .collect::<Vec<_>>();
@@ -81,6 +118,8 @@ impl TreeLibrary {
             sources: Vec::new(),
             trees: BTreeMap::new(),
             subtree_models: BTreeMap::new(),
+            params: BTreeMap::new(),
+            params_file: String::new(),
         };
         let mut parsed = Vec::new();
         for (file, text) in sources {
@@ -128,7 +167,83 @@ impl TreeLibrary {
     pub fn with_source(&self, file: &str, text: &str) -> Result<Self, LoadError> {
         let mut sources = self.sources.clone();
         sources.push((file.to_string(), text.to_string()));
-        Self::from_sources(&sources, &self.nodes)
+        let mut lib = Self::from_sources(&sources, &self.nodes)?;
+        lib.params = self.params.clone();
+        lib.params_file = self.params_file.clone();
+        Ok(lib)
+    }
+
+    /// This library with the parameters of `set` from `params`: each section
+    /// must name a loaded subtree, each key an input port its
+    /// `<TreeNodesModel><SubTree>` entry declares (not one the assembly sets
+    /// from the task), each value of the port's type. The assembly then passes
+    /// the values as the SubTree instances' attributes. Replaces any earlier set.
+    pub fn with_params(&self, params: &TreeParams, set: ParamSet) -> Result<Self, ParamsError> {
+        let mut resolved = BTreeMap::new();
+        for id in params.section_ids(set) {
+            let section_key = format!("params.{}{id}", set.prefix());
+            let Some(model) = self.subtree_models.get(id) else {
+                let known: Vec<&str> = self.subtree_models.keys().map(String::as_str).collect();
+                return Err(params.error(
+                    section_key,
+                    format!(
+                        "no loaded subtree has this ID (subtrees: {})",
+                        known.join(", ")
+                    ),
+                ));
+            };
+            let mut values = Vec::new();
+            for (key, value) in params.section(set, id).into_iter().flatten() {
+                let full = format!("{section_key}.{key}");
+                let Some(port) = model.ports.iter().find(|p| &p.name == key) else {
+                    let known: Vec<&str> = model
+                        .ports
+                        .iter()
+                        .filter(|p| {
+                            p.direction != PortDirection::Output
+                                && !ASSEMBLY_PORTS.contains(&p.name.as_str())
+                        })
+                        .map(|p| p.name.as_str())
+                        .collect();
+                    return Err(params.error(
+                        full,
+                        format!(
+                            "subtree {id:?} declares no such port (its parameters: {})",
+                            known.join(", ")
+                        ),
+                    ));
+                };
+                if ASSEMBLY_PORTS.contains(&key.as_str()) {
+                    return Err(params.error(
+                        full,
+                        "is set by the assembly from the task, not by the parameter file".into(),
+                    ));
+                }
+                if port.direction == PortDirection::Output {
+                    return Err(params.error(
+                        full,
+                        "is an output port of the subtree; only inputs take parameters".into(),
+                    ));
+                }
+                let text = value_text(port.port_type, value).map_err(|m| params.error(full, m))?;
+                values.push((key.clone(), text));
+            }
+            resolved.insert(id.to_string(), values);
+        }
+        let mut lib = self.clone();
+        lib.params = resolved;
+        lib.params_file = params.file().to_string();
+        Ok(lib)
+    }
+
+    /// The parameter values subtree `id` is given, as (port, text).
+    pub fn subtree_params(&self, id: &str) -> &[(String, String)] {
+        self.params.get(id).map(Vec::as_slice).unwrap_or(&[])
+    }
+
+    /// The parameter file the values came from (empty: none).
+    pub fn params_file(&self) -> &str {
+        &self.params_file
     }
 
     fn check_model(&mut self, file: &str, model: &ModelEntry) -> Result<(), LoadError> {
@@ -389,7 +504,8 @@ impl TreeLibrary {
     }
 
     /// A definition whose root is subtree `id` with the given port values (tests
-    /// and tools that run one primitive).
+    /// and tools that run one primitive), and the library's parameters for the
+    /// ports not given.
     pub fn instantiate(&self, id: &str, ports: &[(&str, &str)]) -> Result<TreeDef, AssemblyError> {
         if !self.trees.contains_key(id) {
             return Err(AssemblyError::MissingTree(id.to_string()));
@@ -397,6 +513,11 @@ impl TreeLibrary {
         let mut attrs = String::new();
         for (k, v) in ports {
             attrs.push_str(&format!(" {}=\"{}\"", k, crate::xml::escape(v)));
+        }
+        for (k, v) in self.subtree_params(id) {
+            if !ports.iter().any(|(name, _)| name == k) {
+                attrs.push_str(&format!(" {}=\"{}\"", k, crate::xml::escape(v)));
+            }
         }
         let main = format!(
             "<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"__instantiate\">\n  <SubTree ID=\"{}\"{attrs}/>\n</BehaviorTree>\n</root>\n",

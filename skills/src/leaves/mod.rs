@@ -7,6 +7,7 @@
 //! | [`gripper`] | `CloseUntilGripForce`, `OpenUntilGripForce`, `GripperMoveTo` |
 //! | [`tactile`] | `GripForceAbove`, `GripForceBelow`, `TensionAbove`, `TorqueSpike`, `ForceDrop`, `ContactLost`, `ContactCentred`, `TcpNear` |
 //! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanSlot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
+//! | [`baseline`] | `GripperGrasp`, `PlanBaselineFollow`, `PlanBaselinePivot`, `PlanBaselineSlot`, `PlanBaselineInsert` (the open-loop baseline) |
 
 use cablebt_hw::{Rig, TactileState};
 use nalgebra::Isometry3;
@@ -17,6 +18,7 @@ use crate::ports::PortData;
 use crate::{NodeId, NodeStatus};
 
 pub mod arm;
+pub mod baseline;
 pub mod gripper;
 pub mod plan;
 pub mod tactile;

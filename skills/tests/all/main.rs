@@ -9,5 +9,6 @@ mod control;
 mod harness;
 mod leaves;
 mod loader;
+mod params;
 mod primitives;
 mod trees;

@@ -45,9 +45,45 @@ fn builtin_list_matches_trees_dir() {
 }
 
 #[test]
+fn builtin_baseline_list_matches_its_dir() {
+    let nodes = NodeLibrary::standard();
+    let builtin = TreeLibrary::builtin_baseline(&nodes).unwrap();
+    let dir = trees_dir().join("baseline");
+    let mut embedded: Vec<String> = builtin
+        .sources()
+        .iter()
+        .map(|(f, _)| f.trim_start_matches("trees/baseline/").to_string())
+        .collect();
+    let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".xml"))
+        .collect();
+    embedded.sort();
+    on_disk.sort();
+    assert_eq!(
+        embedded, on_disk,
+        "add new tree files to BUILTIN_BASELINE_TREES"
+    );
+    for (file, text) in builtin.sources() {
+        let disk =
+            std::fs::read_to_string(dir.join(file.trim_start_matches("trees/baseline/"))).unwrap();
+        assert_eq!(&disk, text, "{file} differs from its embedded copy");
+    }
+    for p in PRIMITIVES {
+        assert!(
+            builtin.tree_ids().iter().any(|t| t == p),
+            "baseline {p} missing"
+        );
+    }
+}
+
+#[test]
 fn tree_models_are_current() {
     let nodes = NodeLibrary::standard();
-    for (file, text) in TreeLibrary::builtin(&nodes).unwrap().sources() {
+    let tactile = TreeLibrary::builtin(&nodes).unwrap();
+    let baseline = TreeLibrary::builtin_baseline(&nodes).unwrap();
+    for (file, text) in tactile.sources().iter().chain(baseline.sources()) {
         let fresh = refresh_tree_models(file, text, &nodes).unwrap();
         assert!(
             fresh == *text,
@@ -56,12 +92,15 @@ fn tree_models_are_current() {
     }
 }
 
-/// Rewrites the models of `trees/*.xml` from the node library.
+/// Rewrites the models of `trees/*.xml` and `trees/baseline/*.xml` from the node library.
 #[test]
 #[ignore = "rewrites trees/*.xml; run after changing a leaf's ports"]
 fn regenerate_tree_models() {
     let nodes = NodeLibrary::standard();
-    for entry in std::fs::read_dir(trees_dir()).unwrap() {
+    let entries = std::fs::read_dir(trees_dir())
+        .unwrap()
+        .chain(std::fs::read_dir(trees_dir().join("baseline")).unwrap());
+    for entry in entries {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "xml") {
             let text = std::fs::read_to_string(&path).unwrap();
