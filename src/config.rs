@@ -18,6 +18,10 @@ pub struct ServerConfig {
     /// The control loop.
     #[serde(default)]
     pub control: ControlConfig,
+    /// The trees' parameter file (TOML, like `trees/params.toml`); the shipped
+    /// one when absent.
+    #[serde(default)]
+    pub params: Option<std::path::PathBuf>,
 }
 
 /// The rig a cell runs on, as a tagged JSON object: `{"type": "mock"}`.
@@ -101,6 +105,22 @@ impl ControlConfig {
 }
 
 impl ServerConfig {
+    /// The trees this configuration runs: the tactile ones, or the open-loop
+    /// baseline's on a simulated cell without tactile sensing, with `params`.
+    pub fn skill_set(&self) -> Result<crate::plan::SkillSet, ApiError> {
+        let tactile = match &self.backend {
+            Backend::Sim { touch, .. } => touch.is_tactile(),
+            Backend::Mock {} => true,
+        };
+        crate::plan::SkillSet::choose(tactile, self.params.as_deref()).map_err(|e| match e {
+            ApiError::Params(p) => ApiError::Config {
+                field: "params",
+                problem: p.to_string(),
+            },
+            other => other,
+        })
+    }
+
     /// Parses a JSON configuration.
     pub fn from_json(text: &str) -> Result<ServerConfig, serde_json::Error> {
         serde_json::from_str(text)

@@ -25,6 +25,9 @@ pub enum ApiError {
     /// The shipped tree library failed to load.
     #[error("tree library failed to load: {0}")]
     Library(#[from] cablebt_skills::LoadError),
+    /// The trees' parameter file is unusable (the key at fault is named).
+    #[error("parameter file: {0}")]
+    Params(#[from] cablebt_skills::ParamsError),
     /// A required request field is missing or empty.
     #[error("{field} is required")]
     MissingField {
@@ -105,6 +108,7 @@ impl ApiError {
             ApiError::ShuttingDown => ErrorKind::Unavailable,
             ApiError::Build(_)
             | ApiError::Library(_)
+            | ApiError::Params(_)
             | ApiError::Spawn(_)
             | ApiError::Config { .. }
             | ApiError::Backend { .. } => ErrorKind::Internal,

@@ -26,6 +26,12 @@ enum Command {
     Validate {
         /// The task file.
         task: PathBuf,
+        /// The trees' parameter file (TOML); the shipped trees/params.toml by default.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Check against the baseline's trees without tactile sensing (trees/baseline/).
+        #[arg(long)]
+        no_tactile: bool,
     },
     /// Behaviour trees of tasks.
     Tree {
@@ -47,6 +53,13 @@ enum Command {
         /// simulator's ground truth (an oracle, for debugging only).
         #[arg(long, value_enum, default_value_t = Touch::Perception)]
         touch: Touch,
+        /// The paper's baseline: no tactile sensing on the cell, the open-loop
+        /// trees of trees/baseline/.
+        #[arg(long, conflicts_with = "touch")]
+        no_tactile: bool,
+        /// The trees' parameter file (TOML); the shipped trees/params.toml by default.
+        #[arg(long)]
+        params: Option<PathBuf>,
         /// Control loop rate, Hz.
         #[arg(long, default_value_t = 250.0)]
         rate_hz: f64,
@@ -92,6 +105,12 @@ enum TreeCommand {
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
+        /// The trees' parameter file (TOML); the shipped trees/params.toml by default.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// The baseline's tree without tactile sensing (trees/baseline/).
+        #[arg(long)]
+        no_tactile: bool,
     },
 }
 
@@ -210,16 +229,28 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let outcome = match Cli::parse().command {
-        Command::Validate { task } => validate(&task),
+        Command::Validate {
+            task,
+            params,
+            no_tactile,
+        } => validate(&task, &TreeChoice { params, no_tactile }),
         Command::Tree {
-            command: TreeCommand::Show { task, format },
-        } => show_tree(&task, format),
+            command:
+                TreeCommand::Show {
+                    task,
+                    format,
+                    params,
+                    no_tactile,
+                },
+        } => show_tree(&task, format, &TreeChoice { params, no_tactile }),
         Command::Serve { listen, config } => serve(listen, config.as_deref()),
         Command::Run {
             task,
             board,
             seed,
             touch,
+            no_tactile,
+            params,
             rate_hz,
             max_duration_s,
             verbose,
@@ -228,6 +259,7 @@ fn main() -> ExitCode {
             board,
             seed,
             touch,
+            trees: TreeChoice { params, no_tactile },
             rate_hz,
             max_duration_s,
             verbose,
@@ -286,10 +318,24 @@ fn listing(heading: &str, errors: &[ValidationError]) -> String {
     out
 }
 
+/// Which trees a command runs: the tactile ones or the baseline's, and the
+/// parameter file.
+struct TreeChoice {
+    params: Option<PathBuf>,
+    no_tactile: bool,
+}
+
+impl TreeChoice {
+    fn skill_set(&self) -> Result<SkillSet> {
+        SkillSet::choose(!self.no_tactile, self.params.as_deref())
+            .context("loading the tree library")
+    }
+}
+
 /// Reads, validates and assembles a task file.
-fn plan_file(path: &Path) -> Result<(SkillSet, cablebt::plan::Plan, usize)> {
+fn plan_file(path: &Path, trees: &TreeChoice) -> Result<(SkillSet, cablebt::plan::Plan, usize)> {
     let task = read_task_file(path)?;
-    let skills = SkillSet::standard().context("loading the tree library")?;
+    let skills = trees.skill_set()?;
     match skills.plan(&task) {
         Ok(plan) => Ok((skills, plan, task.route.len())),
         Err(ApiError::InvalidTask { errors }) => {
@@ -299,8 +345,8 @@ fn plan_file(path: &Path) -> Result<(SkillSet, cablebt::plan::Plan, usize)> {
     }
 }
 
-fn validate(path: &Path) -> Result<()> {
-    let (_, plan, fixtures) = plan_file(path)?;
+fn validate(path: &Path, trees: &TreeChoice) -> Result<()> {
+    let (_, plan, fixtures) = plan_file(path, trees)?;
     println!(
         "{}: valid: {fixtures} fixtures, {} primitives, {} tree nodes; the cable path needs \
          at least {:.3} m of the {:.2} m cable",
@@ -313,8 +359,8 @@ fn validate(path: &Path) -> Result<()> {
     Ok(())
 }
 
-fn show_tree(path: &Path, format: Format) -> Result<()> {
-    let (_, plan, _) = plan_file(path)?;
+fn show_tree(path: &Path, format: Format, trees: &TreeChoice) -> Result<()> {
+    let (_, plan, _) = plan_file(path, trees)?;
     let text = match format {
         Format::Text => plan.tree.to_text(),
         Format::Xml => plan.tree.to_xml(),
@@ -369,6 +415,7 @@ struct RunArgs {
     board: Option<PathBuf>,
     seed: u64,
     touch: Touch,
+    trees: TreeChoice,
     rate_hz: f64,
     max_duration_s: f64,
     verbose: bool,
@@ -395,16 +442,23 @@ fn run(args: RunArgs) -> Result<()> {
         board,
         seed: args.seed,
         touch: match args.touch {
+            _ if args.trees.no_tactile => cablebt::simulation::TouchSource::None,
             Touch::Perception => cablebt::simulation::TouchSource::Perception,
             Touch::GroundTruth => cablebt::simulation::TouchSource::GroundTruth,
         },
         control,
     };
+    let skills = args.trees.skill_set()?;
     println!(
-        "running {} ({} fixtures) on the simulated cell, seed {}",
+        "running {} ({} fixtures) on the simulated cell, seed {}, {}",
         args.task.display(),
         task.route.len(),
-        args.seed
+        args.seed,
+        if args.trees.no_tactile {
+            "baseline without tactile sensing (trees/baseline/)"
+        } else {
+            "tactile primitives"
+        }
     );
     let bar = indicatif::ProgressBar::new(task.route.len() as u64);
     bar.set_style(
@@ -412,53 +466,54 @@ fn run(args: RunArgs) -> Result<()> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let started = std::time::Instant::now();
-    let outcome = cablebt::run::run_on_sim(&task, &options, |event| match &event.kind {
-        EventKind::PrimitiveStarted { primitive } => {
-            bar.set_message(format!(
-                "t = {:6.2} s  {} {}",
-                event.time_s, primitive.primitive, primitive.fixture_id
-            ));
-        }
-        EventKind::PrimitiveFinished {
-            primitive,
-            status,
-            detail,
-        } => {
-            say(
+    let outcome =
+        cablebt::run::run_on_sim_with(&task, &options, skills, |event| match &event.kind {
+            EventKind::PrimitiveStarted { primitive } => {
+                bar.set_message(format!(
+                    "t = {:6.2} s  {} {}",
+                    event.time_s, primitive.primitive, primitive.fixture_id
+                ));
+            }
+            EventKind::PrimitiveFinished {
+                primitive,
+                status,
+                detail,
+            } => {
+                say(
+                    &bar,
+                    format!(
+                        "t = {:7.2} s  {:<6} {:<12} {:?}{}",
+                        event.time_s,
+                        primitive.primitive,
+                        primitive.fixture_id,
+                        status,
+                        detail
+                            .as_deref()
+                            .map(|d| format!(": {d}"))
+                            .unwrap_or_default()
+                    ),
+                );
+                bar.inc(1);
+            }
+            EventKind::NodeStatus {
+                name,
+                previous,
+                status,
+                detail,
+                ..
+            } if args.verbose => say(
                 &bar,
                 format!(
-                    "t = {:7.2} s  {:<6} {:<12} {:?}{}",
+                    "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
                     event.time_s,
-                    primitive.primitive,
-                    primitive.fixture_id,
-                    status,
                     detail
                         .as_deref()
-                        .map(|d| format!(": {d}"))
+                        .map(|d| format!(" ({d})"))
                         .unwrap_or_default()
                 ),
-            );
-            bar.inc(1);
-        }
-        EventKind::NodeStatus {
-            name,
-            previous,
-            status,
-            detail,
-            ..
-        } if args.verbose => say(
-            &bar,
-            format!(
-                "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
-                event.time_s,
-                detail
-                    .as_deref()
-                    .map(|d| format!(" ({d})"))
-                    .unwrap_or_default()
             ),
-        ),
-        _ => {}
-    })?;
+            _ => {}
+        })?;
     bar.finish_and_clear();
     let execution = &outcome.execution;
     println!(

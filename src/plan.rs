@@ -1,7 +1,9 @@
 //! From a task to a tree: validation, then assembly from the shipped tree library.
 
 use cablebt_core::{Task, cable_path_lower_bound_m, validate_task};
-use cablebt_skills::{NodeInfo, NodeLibrary, SkillInfo, TreeDef, TreeLibrary, assemble};
+use cablebt_skills::{
+    NodeInfo, NodeLibrary, ParamSet, SkillInfo, TreeDef, TreeLibrary, TreeParams, assemble,
+};
 
 use crate::error::ApiError;
 
@@ -31,11 +33,52 @@ impl Plan {
 }
 
 impl SkillSet {
-    /// The standard node library and the primitive trees shipped in `trees/`.
+    /// The standard node library and the tactile primitive trees shipped in
+    /// `trees/`, with the shipped parameter file (`trees/params.toml`).
     pub fn standard() -> Result<SkillSet, ApiError> {
+        SkillSet::standard_with(&TreeParams::builtin()?)
+    }
+
+    /// The tactile primitive trees with the parameters of `params`.
+    pub fn standard_with(params: &TreeParams) -> Result<SkillSet, ApiError> {
         let nodes = NodeLibrary::standard();
-        let trees = TreeLibrary::builtin(&nodes)?;
+        let trees = TreeLibrary::builtin(&nodes)?.with_params(params, ParamSet::Tactile)?;
         Ok(SkillSet { nodes, trees })
+    }
+
+    /// The baseline without tactile sensing (paper, Section V): the trees of
+    /// `trees/baseline/`, the same primitives run open loop on trajectories
+    /// generated from the task, with the shipped parameter file's
+    /// `[baseline.*]` sections. No tree reads the tactile state.
+    pub fn baseline() -> Result<SkillSet, ApiError> {
+        SkillSet::baseline_with(&TreeParams::builtin()?)
+    }
+
+    /// The baseline trees with the `[baseline.*]` parameters of `params`.
+    pub fn baseline_with(params: &TreeParams) -> Result<SkillSet, ApiError> {
+        let nodes = NodeLibrary::standard();
+        let trees =
+            TreeLibrary::builtin_baseline(&nodes)?.with_params(params, ParamSet::Baseline)?;
+        Ok(SkillSet { nodes, trees })
+    }
+
+    /// The tactile trees, or the baseline when `tactile` is false, with the
+    /// parameter file at `params` (the shipped one when `None`).
+    pub fn choose(tactile: bool, params: Option<&std::path::Path>) -> Result<SkillSet, ApiError> {
+        let params = match params {
+            Some(path) => TreeParams::load(path)?,
+            None => TreeParams::builtin()?,
+        };
+        if tactile {
+            SkillSet::standard_with(&params)
+        } else {
+            SkillSet::baseline_with(&params)
+        }
+    }
+
+    /// The tree library tasks are assembled from.
+    pub fn trees(&self) -> &TreeLibrary {
+        &self.trees
     }
 
     /// The node library trees are built with.

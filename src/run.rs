@@ -47,14 +47,27 @@ pub struct SimRunOutcome {
 
 /// Runs `task` on a simulated cell built from `options`, calling `on_event` with
 /// every event in order, and returns the execution's end and the referee's verdict.
+/// The trees are the shipped tactile ones, or the baseline's when the cell has
+/// no tactile sensing ([`TouchSource::None`]), with the shipped parameters.
 pub fn run_on_sim(
     task: &Task,
     options: &SimRunOptions,
+    on_event: impl FnMut(&Event),
+) -> Result<SimRunOutcome, ApiError> {
+    let skills = SkillSet::choose(options.touch.is_tactile(), None)?;
+    run_on_sim_with(task, options, skills, on_event)
+}
+
+/// As [`run_on_sim`], with the caller's trees (another parameter file, say).
+pub fn run_on_sim_with(
+    task: &Task,
+    options: &SimRunOptions,
+    skills: SkillSet,
     mut on_event: impl FnMut(&Event),
 ) -> Result<SimRunOutcome, ApiError> {
     let simulated = SimulatedCell::new(&options.board, options.seed, options.touch)?;
     let rig = cablebt_hw::limits::limit_rig(simulated.rig.clone());
-    let cell = Cell::new(rig, SkillSet::standard()?, options.control);
+    let cell = Cell::new(rig, skills, options.control);
     let execution = cell.start(task)?;
     let mut next = 0;
     loop {

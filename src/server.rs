@@ -40,9 +40,11 @@ pub async fn run(
     shutdown: impl Future<Output = ()> + Send,
 ) -> Result<(), ServeError> {
     config.check()?;
-    run_on_rig(
+    let skills = config.skill_set()?;
+    serve_cell(
         listener,
         config.backend.build_rig()?,
+        skills,
         config.control,
         shutdown,
     )
@@ -62,7 +64,17 @@ pub async fn run_on_rig(
         ..ServerConfig::default()
     }
     .check()?;
-    let skills = SkillSet::standard()?;
+    serve_cell(listener, rig, SkillSet::standard()?, control, shutdown).await
+}
+
+/// As [`run_on_rig`], with the trees to run.
+async fn serve_cell(
+    listener: TcpListener,
+    rig: Rig,
+    skills: SkillSet,
+    control: ControlConfig,
+    shutdown: impl Future<Output = ()> + Send,
+) -> Result<(), ServeError> {
     // The spec's safety limits (workspace, speeds, gripper ranges) wrap every
     // backend; nothing reaches a device without them.
     let rig = cablebt_hw::limits::limit_rig(rig);

@@ -25,6 +25,16 @@ pub enum TouchSource {
     /// The simulator's ground truth of the pad contact, with the sensor's latency.
     /// An oracle for debugging skills; never for reported results.
     GroundTruth,
+    /// No tactile sensing: the rig's touch source fails every read (the
+    /// baseline of the paper, run with the trees of `trees/baseline/`).
+    None,
+}
+
+impl TouchSource {
+    /// Whether the cell has a tactile state for the trees to read.
+    pub fn is_tactile(self) -> bool {
+        self != TouchSource::None
+    }
 }
 
 /// A simulated cell and the rig that drives it.
@@ -48,6 +58,7 @@ impl SimulatedCell {
         let sim = SimCell::new(Scenario::draw(board, seed));
         let rig = match touch {
             TouchSource::GroundTruth => sim.rig_with_ground_truth_touch(),
+            TouchSource::None => sim.rig_without_touch(),
             TouchSource::Perception => {
                 let sensor: Arc<dyn TactileSensor> = sim.tactile_sensor();
                 // The simulated sensor's calibration rig presses known loads on the

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   Baseline without tactile sensing (paper, Section V): the insertion trajectory generated
-  analytically and run open loop. Release the cable, grasp the plug where the cable's
+  analytically and run open loop. Open the fingers, grasp the plug where the cable's
   length along the planned route puts it (no tactile search for the overmould), assumed
   lying face up; lift, turn it to point down and move above the socket, descend straight
   by the receptacle's depth, release. No contact condition, no exploration, no flip.

@@ -122,15 +122,15 @@ fn start_exit(fixture: &Pose2D) -> Vector2<f64> {
     xy(fixture) + Vector2::new(c * ex - s * ey, s * ex + c * ey)
 }
 
-/// Follow from a START clamp: the grasp on the clamp's straight exit, the pull
-/// along the straight line toward the next fixture, stopping clear of it.
+/// Follow from a START clamp: the fingers down round the clamp's straight exit,
+/// then the slide along the straight line toward the next fixture at the same
+/// height (the cable between the fingers), stopping clear of it.
 fn plan_follow(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let fixture: Pose2D = ctx.input("fixture")?;
     let next: Pose2D = ctx.input("next_fixture")?;
     let past_exit: f64 = ctx.input("grasp_past_exit_m")?;
     let grasp_z: f64 = ctx.input("grasp_height_m")?;
     let above_z: f64 = ctx.input("approach_height_m")?;
-    let carry_z: f64 = ctx.input("carry_height_m")?;
     let short: f64 = ctx.input("stop_short_m")?;
     let along = planar(fixture.yaw);
     let grasp = start_exit(&fixture) + along * past_exit;
@@ -142,7 +142,7 @@ fn plan_follow(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
         tool_down_pose(at(grasp, above_z), fixture.yaw),
     )?;
     ctx.output("grasp", tool_down_pose(at(grasp, grasp_z), fixture.yaw))?;
-    ctx.output("target", tool_down_pose(at(target, carry_z), heading(dir)))?;
+    ctx.output("target", tool_down_pose(at(target, grasp_z), heading(dir)))?;
     Ok(())
 }
 
@@ -158,14 +158,16 @@ fn wrap_sign(ctx: &LeafCtx<'_>) -> Result<f64, LeafError> {
     }
 }
 
-/// Pivot: a waypoint beside the peg before it and one past it, on the side that
-/// leaves the peg on the cable's left for CCW, under the cap; then the circle
+/// Pivot: down where the primitive starts, a waypoint beside the peg before it
+/// and one past it, on the side that leaves the peg on the cable's left for
+/// CCW, all at the fingertips' height over the board; then the circle
 /// about the peg's axis from the incoming to the outgoing direction, the wrap's
 /// way, plus a margin.
 fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let peg: Pose2D = ctx.input("fixture")?;
     let prev: Pose2D = ctx.input("prev_fixture")?;
     let next: Pose2D = ctx.input("next_fixture")?;
+    let start: Isometry3<f64> = ctx.input("start_pose")?;
     let s = wrap_sign(ctx)?;
     let before: f64 = ctx.input("before_m")?;
     let past: f64 = ctx.input("past_m")?;
@@ -181,6 +183,9 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     if turn <= 0.0 {
         turn += 2.0 * std::f64::consts::PI;
     }
+    let mut down = start;
+    down.translation.z = z;
+    ctx.output("down", down)?;
     ctx.output("beside", tool_down_pose(at(beside, z), heading(d)))?;
     ctx.output("past", tool_down_pose(at(beyond, z), heading(d)))?;
     ctx.output("peg_center", Vector3::new(peg.x, peg.y, 0.0))?;
@@ -188,7 +193,8 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     Ok(())
 }
 
-/// Slot: up from where the previous primitive ended to the hover height, above
+/// Slot: the grasp down where the previous primitive ended, up to the hover
+/// height, above
 /// the point past the slot's far end on its axis (so the span from the previous
 /// fixture lies over the channel), then straight down to the channel's height.
 fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
@@ -197,7 +203,11 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let hover: f64 = ctx.input("hover_height_m")?;
     let press: f64 = ctx.input("press_height_m")?;
     let beyond: f64 = ctx.input("beyond_m")?;
+    let grasp_z: f64 = ctx.input("grasp_height_m")?;
     let along = planar(slot.yaw);
+    let mut reach = start;
+    reach.translation.z = grasp_z;
+    ctx.output("reach", reach)?;
     let p = xy(&slot) + along * (spec::slot::HALF_LENGTH_M + beyond);
     let mut lift = start;
     lift.translation.z = lift.translation.z.max(hover);
@@ -300,7 +310,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     planner(
         lib,
         "PlanBaselineFollow",
-        "Open-loop follow: the grasp on the clamp's exit and the straight pull toward the next fixture.",
+        "Open-loop follow: the fingers round the cable at the clamp's exit and the straight slide toward the next fixture.",
         vec![
             PortSpec::input("fixture", P2, None, "The START clamp, in B."),
             PortSpec::input(
@@ -312,12 +322,12 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             f(
                 "grasp_past_exit_m",
                 "0.015",
-                "Grasp point's distance past the clamp's cable exit along its +x, m.",
+                "Where the fingers go down round the cable, past the clamp's cable exit along its +x, m.",
             ),
             f(
                 "grasp_height_m",
                 "0.00075",
-                "TCP (fingertip) height at the grasp, m.",
+                "TCP (fingertip) height at the cable and during the slide, m.",
             ),
             f(
                 "approach_height_m",
@@ -325,25 +335,20 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "TCP height above the grasp before descending, m.",
             ),
             f(
-                "carry_height_m",
-                "0.012",
-                "TCP height at the end of the pull, m.",
-            ),
-            f(
                 "stop_short_m",
                 "0.06",
-                "How far before the next fixture's centre the pull ends, m.",
+                "How far before the next fixture's centre the slide ends, m.",
             ),
             PortSpec::output("grasp_above", Pose3, "TCP pose above the grasp point."),
             PortSpec::output("grasp", Pose3, "TCP pose at the grasp point."),
-            PortSpec::output("target", Pose3, "TCP pose where the pull ends."),
+            PortSpec::output("target", Pose3, "TCP pose where the slide ends."),
         ],
         plan_follow,
     );
     planner(
         lib,
         "PlanBaselinePivot",
-        "Open-loop pivot: waypoints beside and past the peg under the cap, and the circle about it.",
+        "Open-loop pivot: down at the start, waypoints beside and past the peg, and the circle about it.",
         vec![
             PortSpec::input("fixture", P2, None, "The peg, in B."),
             PortSpec::input(
@@ -359,6 +364,12 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "The next fixture on the route, in B.",
             ),
             PortSpec::input("wrap", Text, None, "ccw or cw."),
+            PortSpec::input(
+                "start_pose",
+                Pose3,
+                None,
+                "TCP pose where the primitive starts, in B.",
+            ),
             f(
                 "before_m",
                 "0.03",
@@ -371,19 +382,20 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "side_offset_m",
-                "0.02",
+                "0.03",
                 "Waypoints' distance beside the peg, on the side the cable passes, m.",
             ),
             f(
                 "height_m",
-                "0.012",
-                "TCP height at the waypoints and on the circle (under the cap), m.",
+                "0.00075",
+                "TCP (fingertip) height at the waypoints and on the circle, m.",
             ),
             f(
                 "wrap_extra_rad",
                 "0.3",
                 "Angle circled past the outgoing direction, rad.",
             ),
+            PortSpec::output("down", Pose3, "The start pose at the waypoints' height."),
             PortSpec::output("beside", Pose3, "TCP pose beside the peg, before it."),
             PortSpec::output("past", Pose3, "TCP pose beside the peg, past it."),
             PortSpec::output("peg_center", V3, "The peg's axis, in B."),
@@ -418,6 +430,12 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "0.03",
                 "TCP's distance past the slot's far end along its axis, m.",
             ),
+            f(
+                "grasp_height_m",
+                "0.00075",
+                "TCP (fingertip) height of the grasp where the primitive starts, m.",
+            ),
+            PortSpec::output("reach", Pose3, "The start pose at the grasp height."),
             PortSpec::output("lift", Pose3, "The start pose raised to the hover height."),
             PortSpec::output("above", Pose3, "TCP pose above, past the slot on its axis."),
             PortSpec::output("down", Pose3, "TCP pose at the end of the descent."),
