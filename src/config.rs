@@ -190,6 +190,28 @@ mod tests {
     }
 
     #[test]
+    fn a_missing_params_file_names_the_setting() {
+        let config = ServerConfig::from_json(r#"{"params": "no/such/params.toml"}"#).unwrap();
+        let err = config.skill_set().unwrap_err().to_string();
+        assert!(
+            err.contains("params") && err.contains("no/such/params.toml"),
+            "{err}"
+        );
+        let baseline = ServerConfig::from_json(
+            r#"{"backend": {"type": "sim", "board": "examples/task.json", "touch": "none"}}"#,
+        )
+        .unwrap();
+        let skills = baseline.skill_set().unwrap();
+        assert!(
+            skills
+                .trees()
+                .sources()
+                .iter()
+                .all(|(f, _)| f.starts_with("trees/baseline/"))
+        );
+    }
+
+    #[test]
     fn empty_config_takes_the_defaults() {
         let config = ServerConfig::from_json("{}").unwrap();
         assert_eq!(config, ServerConfig::default());

@@ -107,3 +107,75 @@ impl SkillSet {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn example_task() -> Task {
+        cablebt_core::taskfile::read_task_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/task.json"
+        )))
+        .expect("the example task reads")
+    }
+
+    #[test]
+    fn the_baseline_plans_the_example_with_its_own_trees_and_no_tactile_leaf() {
+        let task = example_task();
+        let tactile = SkillSet::standard().expect("tactile set");
+        let baseline = SkillSet::baseline().expect("baseline set");
+        let t = tactile.plan(&task).expect("tactile plan");
+        let b = baseline.plan(&task).expect("baseline plan");
+        println!(
+            "tactile tree {} nodes, baseline tree {} nodes",
+            t.nodes.len(),
+            b.nodes.len()
+        );
+        assert_eq!(t.primitive_count(), b.primitive_count());
+        let tactile_leaves = [
+            "CloseUntilGripForce",
+            "OpenUntilGripForce",
+            "TensionAbove",
+            "TorqueSpike",
+            "ForceDrop",
+            "ContactLost",
+            "ContactCentred",
+            "GripForceAbove",
+            "GripForceBelow",
+            "SlideAlongCable",
+            "HybridForceMotion",
+        ];
+        for n in &b.nodes {
+            assert!(
+                !tactile_leaves.contains(&n.kind.as_str()),
+                "baseline uses {}",
+                n.kind
+            );
+        }
+        assert!(t.nodes.iter().any(|n| n.kind == "CloseUntilGripForce"));
+    }
+
+    #[test]
+    fn a_parameter_file_with_an_unknown_key_is_refused_by_name() {
+        let dir = std::env::temp_dir().join(format!("cablebt-params-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("params.toml");
+        std::fs::write(&path, "[baseline.slot]\nhover_m = 0.04\n").expect("write");
+        let e = SkillSet::choose(false, Some(&path)).expect_err("refused");
+        println!("{e}");
+        assert!(
+            e.to_string().contains("params.baseline.slot.hover_m"),
+            "{e}"
+        );
+        std::fs::write(&path, "[slot]\nmax_wiggles = 3\n").expect("write");
+        let skills = SkillSet::choose(true, Some(&path)).expect("taken");
+        assert!(
+            skills
+                .trees()
+                .subtree_params("slot")
+                .contains(&("max_wiggles".to_string(), "3".to_string()))
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

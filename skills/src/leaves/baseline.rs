@@ -33,7 +33,7 @@ impl GripperGrasp {
         let Some(op) = &self.op else {
             let force: f64 = ctx.input("force_n")?;
             let speed: f64 = ctx.input("speed_m_per_s")?;
-            if !(speed > 0.0) {
+            if speed.is_nan() || speed <= 0.0 {
                 return Err(LeafError::Port {
                     port: "speed_m_per_s".into(),
                     problem: format!("{speed} must be positive"),
