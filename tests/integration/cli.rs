@@ -175,3 +175,52 @@ fn every_shipped_task_reads_and_round_trips_through_the_wire() {
         assert_eq!(back, task, "{} changes on the wire", file.display());
     }
 }
+
+/// The baseline without tactile sensing runs the example on the simulated cell
+/// to the referee's verdict; the open-loop trees never read a tactile state
+/// (the cell has none: a read would fail the tree with a tactile error).
+#[test]
+fn run_no_tactile_runs_the_baseline_to_the_referees_verdict() {
+    let example = repo("examples/task.json");
+    let out = cablebt(&[
+        "run",
+        example.to_str().unwrap(),
+        "--no-tactile",
+        "--seed",
+        "1",
+    ]);
+    let stdout = text(&out.stdout);
+    println!("{stdout}");
+    assert!(out.status.success(), "stderr: {}", text(&out.stderr));
+    assert!(
+        stdout.contains("baseline without tactile sensing"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("referee (physical state only"), "{stdout}");
+    assert!(stdout.contains("\ntask: "), "{stdout}");
+    assert!(
+        !stdout.contains("Tactile"),
+        "a baseline tree read touch: {stdout}"
+    );
+}
+
+#[test]
+fn validate_takes_a_params_file_and_names_a_bad_key() {
+    let example = repo("examples/task.json");
+    let dir = std::env::temp_dir().join(format!("cablebt-cli-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let params = dir.join("params.toml");
+    std::fs::write(&params, "[follow]\ngrip_force_n = \"firm\"\n").unwrap();
+    let out = cablebt(&[
+        "validate",
+        example.to_str().unwrap(),
+        "--params",
+        params.to_str().unwrap(),
+    ]);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("params.follow.grip_force_n"), "{stderr}");
+    let out = cablebt(&["validate", example.to_str().unwrap(), "--no-tactile"]);
+    assert!(out.status.success(), "stderr: {}", text(&out.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}
