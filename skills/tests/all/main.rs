@@ -10,5 +10,6 @@ mod harness;
 mod leaves;
 mod leaves_follow;
 mod loader;
+mod params;
 mod primitives;
 mod trees;
