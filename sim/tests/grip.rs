@@ -279,3 +279,111 @@ fn the_gripper_body_pressed_into_a_fixture_stops_the_arm() {
         "the arm stopped before the body reached the housing (underside at {body_bottom} m)"
     );
 }
+
+/// A cable lying on the board out of the START clamp, gripped with 5 N with
+/// the fingers' near face 10 mm from the clamp's face and the finger tips
+/// 1 mm above the board, then lifted 20 mm: the 10 mm of cable to the clamp
+/// cannot follow, so the cable slips in the fingers at about `2 mu F`
+/// (friction per pad) instead of pulling the arm into a protective stop.
+#[test]
+fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
+    let start = placed(FixtureType::Start, 0.30, 0.20, 0.0);
+    let exit = spec::start::CABLE_EXIT_IN_FIXTURE_M;
+    let r = 0.5 * spec::cable::DIAMETER_M;
+    let face_x = 0.30 + exit[0];
+    let nodes = straight_nodes(Point3::new(face_x, 0.20, exit[2]), Vector3::x(), 30);
+    let mut setup = WorldSetup::bare(nodes);
+    setup.fixtures = vec![start];
+    setup.clamped = true;
+    let env = |k: &str, d: f64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    setup.friction.finger = env("GRIP_MU", 1.0);
+    let ei = env("GRIP_EI", spec::cable::BENDING_STIFFNESS_NOMINAL_NM2);
+    setup.params =
+        cablebt_sim::physics::cable::RodParams::cable(ei, spec::cable::TORSION_OVER_BENDING * ei);
+    let lift_speed = env("GRIP_SPEED", 0.020);
+    let h = spec::gripper_geometry::FINGER_SIZE_M[0] * 0.5;
+    let grasp_x = face_x + 0.010 + h + env("GRIP_DX", 0.0);
+    setup.tcp_in_board = tcp_down_at(Vector3::new(grasp_x, 0.20 + env("GRIP_DY", 0.0), r - 0.001))
+        * nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), env("GRIP_YAW", 0.0));
+    setup.gripper_width_m = 0.012;
+    let grip_n = 5.0;
+    let mut world = World::new(setup);
+    for _ in 0..100 {
+        world.step();
+    }
+    grasp(&mut world, grip_n);
+    let members_before = world.grip.members.clone();
+    let mid = members_before[members_before.len() / 2];
+    let in_tcp = |world: &World| {
+        world.arm.physical_tcp_in_board().inverse() * Point3::from(world.cable.x[mid])
+    };
+    let mid_before = in_tcp(&world);
+    let limit = 2.0 * world.friction.finger * grip_n;
+    let mut tcp = world.arm.physical_tcp_in_board();
+    let mut peak: f64 = 0.0;
+    let mut min_members = usize::MAX;
+    let mut stopped = None;
+    // 20 mm at 20 mm/s, then 0.5 s at rest.
+    for step in 0..1500 {
+        if (step as f64) < 0.020 / lift_speed / world.config.dt_s {
+            tcp.translation.vector.z += lift_speed * world.config.dt_s;
+        }
+        world.arm.stream(tcp);
+        world.step();
+        let f = world.tcp_wrench_in_board.force_n.norm();
+        peak = peak.max(f);
+        min_members = min_members.min(world.grip.members.len());
+        if std::env::var("GRIP_TRACE").is_ok() && step % 20 == 0 {
+            let inv = world.arm.physical_tcp_in_board().inverse();
+            let t: Vec<String> = (1..7)
+                .map(|k| {
+                    let p = inv * Point3::from(world.cable.x[k]);
+                    format!("{k}:({:.1},{:.2},{:.2})", p.x * 1e3, p.y * 1e3, p.z * 1e3)
+                })
+                .collect();
+            println!(
+                "{step} f {:.2} members {:?} sliding {} w {:.2} mm F {:.2} {:?} {}",
+                f,
+                world.grip.members,
+                world.grip.sliding,
+                world.gripper.width_m * 1e3,
+                world.gripper.actual_force_n(),
+                world.gripper.status,
+                t.join(" ")
+            );
+        }
+        if world.arm.mode == ArmMode::ProtectiveStop {
+            stopped = Some((step, world.arm.stop_reason.clone()));
+            break;
+        }
+    }
+    let moved = (in_tcp(&world) - mid_before).norm();
+    println!(
+        "lifted next to the clamp: pinched {members_before:?} before, at least {min_members} \
+         nodes during the lift, now {:?}; arm force peak {peak:.2} N (2 mu F = {limit:.1} N), \
+         slip {:.1} mm, node {mid} moved {:.1} mm in T, stop {stopped:?}, gripper force {:.2} N",
+        world.grip.members,
+        world.grip.slip_m * 1e3,
+        moved * 1e3,
+        world.gripper.actual_force_n()
+    );
+    assert!(
+        stopped.is_none(),
+        "protective stop while lifting: {stopped:?}"
+    );
+    assert!(
+        (peak - limit).abs() < 0.25 * limit,
+        "the arm's force peaked at {peak} N, not near 2 mu F = {limit} N"
+    );
+    // The cable slides in (or out of) the fingers rather than lifting with them.
+    assert!(
+        moved > 0.005,
+        "node {mid} moved only {} mm relative to the fingers",
+        moved * 1e3
+    );
+}

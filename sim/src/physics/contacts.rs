@@ -474,16 +474,38 @@ fn inv_mass_of(cable: &Cable, body: &Body, n: &Vector3<f64>, at: &Vector3<f64>) 
 /// segment from its held end).
 pub const MIN_INV_MASS_SHARE: f64 = 0.01;
 
+/// Whether a finger contact lies on finger `i`'s inner face (the pad side,
+/// facing the other finger) or its inner edges: its normal, in the finger's
+/// frame, points toward the other finger by more than 30 degrees' worth.
+#[inline]
+pub fn on_inner_face(i: usize, normal_in_finger: &Vector3<f64>) -> bool {
+    let toward_other = if i == 0 { -1.0 } else { 1.0 };
+    normal_in_finger.y * toward_other > INNER_FACE_MIN_NORMAL
+}
+
+/// Smallest component of a finger contact's normal toward the other finger
+/// for the contact to count as one on the inner face (see [`on_inner_face`]).
+pub const INNER_FACE_MIN_NORMAL: f64 = 0.5;
+
 /// Projects every contact once, with friction. `fingers_now` / `fingers_prev`
 /// are the finger poses at the end and start of the substep.
+///
+/// `squeeze_budget`: while the fingers press with grip force `F` (force
+/// control), the normal impulse that each finger's inner face may exert on
+/// the cable this substep (`F h^2`, less what the pinched nodes take): the
+/// fingers cannot squeeze the cable between them harder than the gripper
+/// pushes, so a contact beyond the budget is left partly unresolved (the
+/// finger yields), and its friction is bounded by the normal impulse it got.
 pub fn solve(
     cable: &mut Cable,
     contacts: &mut [Contact],
     fingers_now: Option<&FingerPoses>,
     fingers_prev: Option<&FingerPoses>,
+    squeeze_budget: Option<f64>,
 ) {
     let min_w = MIN_INV_MASS_SHARE * cable.node_inv_mass;
     let r = cable.params.radius_m;
+    let mut budget = [squeeze_budget.unwrap_or(f64::INFINITY); 2];
     for c in contacts.iter_mut() {
         if let (Body::Node(k), Other::Static(_)) = (c.body, c.other)
             && let Some(w) = cable.plain_inv_mass(k)
@@ -512,7 +534,18 @@ pub fn solve(
         if gap >= 0.0 || w <= min_w {
             continue;
         }
-        let dl = -gap / w;
+        let mut dl = -gap / w;
+        if let Other::Finger(i) = c.other
+            && squeeze_budget.is_some()
+            && !matches!(c.body, Body::Plug(_))
+            && on_inner_face(i, &c.normal_other)
+        {
+            dl = dl.min(budget[i]);
+            budget[i] -= dl;
+            if dl <= 0.0 {
+                continue;
+            }
+        }
         apply_to_body(cable, &c.body, &(normal * dl), &p_now);
         c.impulse_normal += dl;
         // Friction on the slip of the contact point during the substep.

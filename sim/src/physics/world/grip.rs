@@ -32,6 +32,24 @@ impl World {
         between.then_some(2.0 * r)
     }
 
+    /// The normal impulse each finger's inner face may exert on the cable's
+    /// segments this substep (see [`crate::physics::contacts::solve`]), while
+    /// the fingers press with grip force: force-controlled fingers squeeze
+    /// whatever lies between them with the gripper's force `F`, shared. The
+    /// pinched nodes hold theirs (`F / n` a node and pad, by friction); the
+    /// other cable between the pads (a segment pulled past the pinched
+    /// nodes, a cable slipping out past the finger tips, nodes pinched next
+    /// to the clamp) takes one more share, `F / (n + 1)` (all of `F` when no
+    /// node is pinched), so that neither its normal force nor its friction
+    /// grows beyond what the gripper presses with.
+    pub(super) fn squeeze_budget(&self, h: f64) -> Option<f64> {
+        if !self.gripper.pinching() {
+            return None;
+        }
+        let shares = self.grip.members.len() as f64 + 1.0;
+        Some(self.gripper.actual_force_n() * h * h / shares)
+    }
+
     /// Updates which nodes the fingers pinch; returns whether that changed.
     pub(super) fn update_grip_membership(&mut self, tcp: &Isometry3<f64>) -> bool {
         let pinching = self.gripper.pinching();

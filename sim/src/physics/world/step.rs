@@ -268,11 +268,13 @@ impl World {
             self.cable.solve_bend_twist(h);
             self.cable.solve_shear();
             self.cable.solve_stretch(h);
+            let squeeze_budget = self.squeeze_budget(h);
             crate::physics::contacts::solve(
                 &mut self.cable,
                 &mut contacts,
                 Some(&fingers_b),
                 Some(&fingers_a),
+                squeeze_budget,
             );
             self.cable_contacts.solve(&mut self.cable);
             self.cable.update_velocities(h);
