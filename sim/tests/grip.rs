@@ -280,13 +280,25 @@ fn the_gripper_body_pressed_into_a_fixture_stops_the_arm() {
     );
 }
 
-/// A cable lying on the board out of the START clamp, gripped with 5 N with
-/// the fingers' near face 10 mm from the clamp's face and the finger tips
-/// 1 mm above the board, then lifted 20 mm: the 10 mm of cable to the clamp
-/// cannot follow, so the cable slips in the fingers at about `2 mu F`
-/// (friction per pad) instead of pulling the arm into a protective stop.
-#[test]
-fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
+/// What lifting a cable next to the START clamp measured.
+struct Lift {
+    /// Nodes pinched before the lift.
+    pinched: Vec<usize>,
+    /// Largest force on the arm, N.
+    peak_n: f64,
+    /// `2 mu F`, N.
+    limit_n: f64,
+    /// How far the middle pinched node moved relative to the fingers, m.
+    moved_m: f64,
+    /// The protective stop, if any: step and reason.
+    stopped: Option<(usize, Option<String>)>,
+}
+
+/// A cable lying on the board straight out of the START clamp, gripped with
+/// 5 N (mu 1.0), the fingers' near face `gap_m` from the clamp's face, turned
+/// `yaw_rad` about the vertical, the finger tips 1 mm above the board; then
+/// lifted 20 mm at `speed` and held 0.5 s.
+fn lift_next_to_clamp(gap_m: f64, yaw_rad: f64, speed: f64) -> Lift {
     let start = placed(FixtureType::Start, 0.30, 0.20, 0.0);
     let exit = spec::start::CABLE_EXIT_IN_FIXTURE_M;
     let r = 0.5 * spec::cable::DIAMETER_M;
@@ -295,21 +307,9 @@ fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
     let mut setup = WorldSetup::bare(nodes);
     setup.fixtures = vec![start];
     setup.clamped = true;
-    let env = |k: &str, d: f64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
-    setup.friction.finger = env("GRIP_MU", 1.0);
-    let ei = env("GRIP_EI", spec::cable::BENDING_STIFFNESS_NOMINAL_NM2);
-    setup.params =
-        cablebt_sim::physics::cable::RodParams::cable(ei, spec::cable::TORSION_OVER_BENDING * ei);
-    let lift_speed = env("GRIP_SPEED", 0.020);
     let h = spec::gripper_geometry::FINGER_SIZE_M[0] * 0.5;
-    let grasp_x = face_x + 0.010 + h + env("GRIP_DX", 0.0);
-    setup.tcp_in_board = tcp_down_at(Vector3::new(grasp_x, 0.20 + env("GRIP_DY", 0.0), r - 0.001))
-        * nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), env("GRIP_YAW", 0.0));
+    setup.tcp_in_board = tcp_down_at(Vector3::new(face_x + gap_m + h, 0.20, r - 0.001))
+        * nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad);
     setup.gripper_width_m = 0.012;
     let grip_n = 5.0;
     let mut world = World::new(setup);
@@ -317,73 +317,81 @@ fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
         world.step();
     }
     grasp(&mut world, grip_n);
-    let members_before = world.grip.members.clone();
-    let mid = members_before[members_before.len() / 2];
+    let pinched = world.grip.members.clone();
+    let mid = pinched[pinched.len() / 2];
     let in_tcp = |world: &World| {
         world.arm.physical_tcp_in_board().inverse() * Point3::from(world.cable.x[mid])
     };
     let mid_before = in_tcp(&world);
-    let limit = 2.0 * world.friction.finger * grip_n;
     let mut tcp = world.arm.physical_tcp_in_board();
-    let mut peak: f64 = 0.0;
-    let mut min_members = usize::MAX;
+    let mut peak_n: f64 = 0.0;
     let mut stopped = None;
-    // 20 mm at 20 mm/s, then 0.5 s at rest.
-    for step in 0..1500 {
-        if (step as f64) < 0.020 / lift_speed / world.config.dt_s {
-            tcp.translation.vector.z += lift_speed * world.config.dt_s;
+    let lift_steps = (0.020 / speed / world.config.dt_s).round() as usize;
+    for step in 0..lift_steps + 500 {
+        if step < lift_steps {
+            tcp.translation.vector.z += speed * world.config.dt_s;
         }
         world.arm.stream(tcp);
         world.step();
-        let f = world.tcp_wrench_in_board.force_n.norm();
-        peak = peak.max(f);
-        min_members = min_members.min(world.grip.members.len());
-        if std::env::var("GRIP_TRACE").is_ok() && step % 20 == 0 {
-            let inv = world.arm.physical_tcp_in_board().inverse();
-            let t: Vec<String> = (1..7)
-                .map(|k| {
-                    let p = inv * Point3::from(world.cable.x[k]);
-                    format!("{k}:({:.1},{:.2},{:.2})", p.x * 1e3, p.y * 1e3, p.z * 1e3)
-                })
-                .collect();
-            println!(
-                "{step} f {:.2} members {:?} sliding {} w {:.2} mm F {:.2} {:?} {}",
-                f,
-                world.grip.members,
-                world.grip.sliding,
-                world.gripper.width_m * 1e3,
-                world.gripper.actual_force_n(),
-                world.gripper.status,
-                t.join(" ")
-            );
-        }
+        peak_n = peak_n.max(world.tcp_wrench_in_board.force_n.norm());
         if world.arm.mode == ArmMode::ProtectiveStop {
             stopped = Some((step, world.arm.stop_reason.clone()));
             break;
         }
     }
-    let moved = (in_tcp(&world) - mid_before).norm();
-    println!(
-        "lifted next to the clamp: pinched {members_before:?} before, at least {min_members} \
-         nodes during the lift, now {:?}; arm force peak {peak:.2} N (2 mu F = {limit:.1} N), \
-         slip {:.1} mm, node {mid} moved {:.1} mm in T, stop {stopped:?}, gripper force {:.2} N",
-        world.grip.members,
-        world.grip.slip_m * 1e3,
-        moved * 1e3,
-        world.gripper.actual_force_n()
-    );
-    assert!(
-        stopped.is_none(),
-        "protective stop while lifting: {stopped:?}"
-    );
-    assert!(
-        (peak - limit).abs() < 0.25 * limit,
-        "the arm's force peaked at {peak} N, not near 2 mu F = {limit} N"
-    );
-    // The cable slides in (or out of) the fingers rather than lifting with them.
-    assert!(
-        moved > 0.005,
-        "node {mid} moved only {} mm relative to the fingers",
-        moved * 1e3
-    );
+    Lift {
+        pinched,
+        peak_n,
+        limit_n: 2.0 * world.friction.finger * grip_n,
+        moved_m: (in_tcp(&world) - mid_before).norm(),
+        stopped,
+    }
+}
+
+/// A cable gripped next to the START clamp and lifted 20 mm: the short
+/// cable to the clamp cannot follow, so the cable slips in the fingers at
+/// about `2 mu F` instead of pulling the arm into a protective stop. Cases:
+/// the fingers 10 mm from the clamp's face (the follow tree's first grasp),
+/// 0.5 mm from it (pinched right next to the fixed node), and 8 mm turned
+/// 0.3 rad (the cable crosses the pads, and segments with no pinched end
+/// lie on the pad faces: their squeeze is bounded by the grip force; before
+/// that bound the arm felt 19.9 N here).
+#[test]
+fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
+    for (gap_m, yaw_rad, speed, tolerance) in [
+        (0.010, 0.0, 0.020, 0.2),
+        (0.0005, 0.0, 0.050, 0.2),
+        (0.008, 0.3, 0.050, 0.3),
+    ] {
+        let lift = lift_next_to_clamp(gap_m, yaw_rad, speed);
+        println!(
+            "lifted {:.1} mm from the clamp's face, yaw {yaw_rad} rad, {:.0} mm/s: pinched {:?}, \
+             arm force peak {:.2} N (2 mu F = {:.1} N), the cable moved {:.1} mm in the \
+             fingers, stop {:?}",
+            gap_m * 1e3,
+            speed * 1e3,
+            lift.pinched,
+            lift.peak_n,
+            lift.limit_n,
+            lift.moved_m * 1e3,
+            lift.stopped
+        );
+        assert!(
+            lift.stopped.is_none(),
+            "protective stop while lifting: {:?}",
+            lift.stopped
+        );
+        assert!(
+            (lift.peak_n - lift.limit_n).abs() < tolerance * lift.limit_n,
+            "the arm's force peaked at {} N, not near 2 mu F = {} N",
+            lift.peak_n,
+            lift.limit_n
+        );
+        // The cable slides in (or out of) the fingers rather than lifting with them.
+        assert!(
+            lift.moved_m > 0.005,
+            "the cable moved only {} mm relative to the fingers",
+            lift.moved_m * 1e3
+        );
+    }
 }
