@@ -279,3 +279,119 @@ fn the_gripper_body_pressed_into_a_fixture_stops_the_arm() {
         "the arm stopped before the body reached the housing (underside at {body_bottom} m)"
     );
 }
+
+/// What lifting a cable next to the START clamp measured.
+struct Lift {
+    /// Nodes pinched before the lift.
+    pinched: Vec<usize>,
+    /// Largest force on the arm, N.
+    peak_n: f64,
+    /// `2 mu F`, N.
+    limit_n: f64,
+    /// How far the middle pinched node moved relative to the fingers, m.
+    moved_m: f64,
+    /// The protective stop, if any: step and reason.
+    stopped: Option<(usize, Option<String>)>,
+}
+
+/// A cable lying on the board straight out of the START clamp, gripped with
+/// 5 N (mu 1.0), the fingers' near face `gap_m` from the clamp's face, turned
+/// `yaw_rad` about the vertical, the finger tips 1 mm above the board; then
+/// lifted 20 mm at `speed` and held 0.5 s.
+fn lift_next_to_clamp(gap_m: f64, yaw_rad: f64, speed: f64) -> Lift {
+    let start = placed(FixtureType::Start, 0.30, 0.20, 0.0);
+    let exit = spec::start::CABLE_EXIT_IN_FIXTURE_M;
+    let r = 0.5 * spec::cable::DIAMETER_M;
+    let face_x = 0.30 + exit[0];
+    let nodes = straight_nodes(Point3::new(face_x, 0.20, exit[2]), Vector3::x(), 30);
+    let mut setup = WorldSetup::bare(nodes);
+    setup.fixtures = vec![start];
+    setup.clamped = true;
+    let h = spec::gripper_geometry::FINGER_SIZE_M[0] * 0.5;
+    setup.tcp_in_board = tcp_down_at(Vector3::new(face_x + gap_m + h, 0.20, r - 0.001))
+        * nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad);
+    setup.gripper_width_m = 0.012;
+    let grip_n = 5.0;
+    let mut world = World::new(setup);
+    for _ in 0..100 {
+        world.step();
+    }
+    grasp(&mut world, grip_n);
+    let pinched = world.grip.members.clone();
+    let mid = pinched[pinched.len() / 2];
+    let in_tcp = |world: &World| {
+        world.arm.physical_tcp_in_board().inverse() * Point3::from(world.cable.x[mid])
+    };
+    let mid_before = in_tcp(&world);
+    let mut tcp = world.arm.physical_tcp_in_board();
+    let mut peak_n: f64 = 0.0;
+    let mut stopped = None;
+    let lift_steps = (0.020 / speed / world.config.dt_s).round() as usize;
+    for step in 0..lift_steps + 500 {
+        if step < lift_steps {
+            tcp.translation.vector.z += speed * world.config.dt_s;
+        }
+        world.arm.stream(tcp);
+        world.step();
+        peak_n = peak_n.max(world.tcp_wrench_in_board.force_n.norm());
+        if world.arm.mode == ArmMode::ProtectiveStop {
+            stopped = Some((step, world.arm.stop_reason.clone()));
+            break;
+        }
+    }
+    Lift {
+        pinched,
+        peak_n,
+        limit_n: 2.0 * world.friction.finger * grip_n,
+        moved_m: (in_tcp(&world) - mid_before).norm(),
+        stopped,
+    }
+}
+
+/// A cable gripped next to the START clamp and lifted 20 mm: the short
+/// cable to the clamp cannot follow, so the cable slips in the fingers at
+/// about `2 mu F` instead of pulling the arm into a protective stop. Cases:
+/// the fingers 10 mm from the clamp's face (the follow tree's first grasp),
+/// 0.5 mm from it (pinched right next to the fixed node), and 8 mm turned
+/// 0.3 rad (the cable crosses the pads, and segments with no pinched end
+/// lie on the pad faces: their squeeze is bounded by the grip force; before
+/// that bound the arm felt 19.9 N here).
+#[test]
+fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
+    for (gap_m, yaw_rad, speed, tolerance) in [
+        (0.010, 0.0, 0.020, 0.2),
+        (0.0005, 0.0, 0.050, 0.2),
+        (0.008, 0.3, 0.050, 0.3),
+    ] {
+        let lift = lift_next_to_clamp(gap_m, yaw_rad, speed);
+        println!(
+            "lifted {:.1} mm from the clamp's face, yaw {yaw_rad} rad, {:.0} mm/s: pinched {:?}, \
+             arm force peak {:.2} N (2 mu F = {:.1} N), the cable moved {:.1} mm in the \
+             fingers, stop {:?}",
+            gap_m * 1e3,
+            speed * 1e3,
+            lift.pinched,
+            lift.peak_n,
+            lift.limit_n,
+            lift.moved_m * 1e3,
+            lift.stopped
+        );
+        assert!(
+            lift.stopped.is_none(),
+            "protective stop while lifting: {:?}",
+            lift.stopped
+        );
+        assert!(
+            (lift.peak_n - lift.limit_n).abs() < tolerance * lift.limit_n,
+            "the arm's force peaked at {} N, not near 2 mu F = {} N",
+            lift.peak_n,
+            lift.limit_n
+        );
+        // The cable slides in (or out of) the fingers rather than lifting with them.
+        assert!(
+            lift.moved_m > 0.005,
+            "the cable moved only {} mm relative to the fingers",
+            lift.moved_m * 1e3
+        );
+    }
+}
