@@ -113,8 +113,14 @@ pub fn setup_from_scenario(scenario: &Scenario, config: SimConfig) -> WorldSetup
             finger: c.friction_finger,
             kinetic_ratio: spec::sim_model::KINETIC_OVER_STATIC_FRICTION,
         },
-        tcp_in_board: tcp_down_at(Vector3::from(HOME_TCP_IN_BOARD_M)),
-        gripper_width_m: HOME_GRIPPER_WIDTH_M,
+        tcp_in_board: match &scenario.held_start {
+            Some(held) => held.tcp_in_board,
+            None => tcp_down_at(Vector3::from(HOME_TCP_IN_BOARD_M)),
+        },
+        gripper_width_m: match &scenario.held_start {
+            Some(_) => crate::start::grasp_start_width_m(),
+            None => HOME_GRIPPER_WIDTH_M,
+        },
         gripper_force_error: scenario.gripper_force_error,
         config,
         seed: scenario.seed,
@@ -125,7 +131,9 @@ impl SimCell {
     /// The cell of `scenario` with the default stepping (1 ms, 8 substeps,
     /// sleeping on). The cable is first left to settle on the board (up to
     /// [`SETTLE_MAX_S`], until it sleeps) so the trial starts from rest; the
-    /// clock then starts at 0.
+    /// clock then starts at 0. With a held start (`Scenario::held_start`) the
+    /// fingers close on the cable instead and the world runs a moment
+    /// ([`crate::start`]).
     pub fn new(scenario: Scenario) -> SimCell {
         SimCell::with_config(scenario, SimConfig::default())
     }
@@ -133,11 +141,16 @@ impl SimCell {
     /// The cell of `scenario` with `config`.
     pub fn with_config(scenario: Scenario, config: SimConfig) -> SimCell {
         let mut world = World::new(setup_from_scenario(&scenario, config));
-        let settle_steps = (SETTLE_MAX_S / config.dt_s).ceil() as usize;
-        for _ in 0..settle_steps {
-            world.step();
-            if config.sleeping && world.asleep_count() + 1 >= world.cable.nodes() {
-                break;
+        if let Some(held) = &scenario.held_start {
+            // Fingers closed on the cable where it was laid, then a moment to settle.
+            crate::start::grasp_and_settle(&mut world, held);
+        } else {
+            let settle_steps = (SETTLE_MAX_S / config.dt_s).ceil() as usize;
+            for _ in 0..settle_steps {
+                world.step();
+                if config.sleeping && world.asleep_count() + 1 >= world.cable.nodes() {
+                    break;
+                }
             }
         }
         world.time_s = 0.0;

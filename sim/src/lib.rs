@@ -9,6 +9,7 @@ pub mod release;
 pub mod scenario;
 pub mod sensors;
 pub mod snapshot;
+pub mod start;
 
 pub use cell::{GroundTruthTouch, SimCell};
 pub use snapshot::{

@@ -142,6 +142,7 @@ impl Scenario {
             initial_centreline_in_board_m,
             gripper_force_error,
             plug_roll_flipped,
+            held_start: None,
         }
     }
 
@@ -281,7 +282,7 @@ pub fn clamp_exit_in_board(fixtures: &[PlacedFixture]) -> (Point3<f64>, f64) {
 /// Distance to the nearest obstacle of the layout (board edge, fixture,
 /// earlier cable) from `point`; negative means a violation. `own` holds the
 /// nodes laid so far; the last `skip` of them are too near along the cable to count.
-fn clearance(
+pub(crate) fn clearance(
     fixtures: &[PlacedFixture],
     own: &[Point2<f64>],
     skip: usize,
@@ -306,14 +307,14 @@ fn clearance(
     best
 }
 
-struct Wander {
+pub(crate) struct Wander {
     wavenumber: [f64; 3],
     phase: [f64; 3],
     amplitude: [f64; 3],
 }
 
 impl Wander {
-    fn draw(rng: &mut Pcg64) -> Wander {
+    pub(crate) fn draw(rng: &mut Pcg64) -> Wander {
         let mut w = Wander {
             wavenumber: [0.0; 3],
             phase: [0.0; 3],
@@ -328,7 +329,7 @@ impl Wander {
         w
     }
 
-    fn curvature(&self, arc_m: f64) -> f64 {
+    pub(crate) fn curvature(&self, arc_m: f64) -> f64 {
         (0..3)
             .map(|k| self.amplitude[k] * (self.wavenumber[k] * arc_m + self.phase[k]).sin())
             .sum()
@@ -385,19 +386,32 @@ fn grow_layout(
         }
         nodes.push(next);
     }
-    // The plug lies beyond the last node, along the last heading.
+    violations += plug_violations(fixtures, &nodes, skip, heading);
+    (nodes, violations)
+}
+
+/// How many points of the plug's footprint, lying beyond the last of `nodes`
+/// along `heading`, come too near an obstacle of the layout.
+pub(crate) fn plug_violations(
+    fixtures: &[PlacedFixture],
+    nodes: &[Point2<f64>],
+    skip: usize,
+    heading: f64,
+) -> usize {
+    let Some(last) = nodes.last() else { return 0 };
     let dir = Vector2::new(heading.cos(), heading.sin());
     let plug_length = spec::plug::SHELL_SIZE_M[2] + spec::plug::OVERMOULD_SIZE_M[2];
     let plug_half_width = spec::plug::OVERMOULD_SIZE_M[0] / 2.0;
+    let mut violations = 0;
     let mut d = 0.005;
     while d <= plug_length {
-        let p = nodes[n] + dir * d;
-        if clearance(fixtures, &nodes, skip, p, spec::cable::LENGTH_M + d) < plug_half_width {
+        let p = last + dir * d;
+        if clearance(fixtures, nodes, skip, p, spec::cable::LENGTH_M + d) < plug_half_width {
             violations += 1;
         }
         d += 0.005;
     }
-    (nodes, violations)
+    violations
 }
 
 fn draw_layout(fixtures: &[PlacedFixture], rng: &mut Pcg64) -> Vec<Point3<f64>> {

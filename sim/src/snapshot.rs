@@ -155,4 +155,8 @@ pub struct Scenario {
     /// its axis, on the carrier's face.
     #[serde(default)]
     pub plug_roll_flipped: bool,
+    /// When the trial starts with the cable already held in the fingers (a
+    /// per-primitive bench trial): where and how (`Scenario::draw_held`).
+    #[serde(default)]
+    pub held_start: Option<crate::start::HeldStart>,
 }

@@ -15,6 +15,14 @@ use crate::xml::{escape, write_model_entry};
 pub struct AssemblyOptions {
     /// Seed for the insertion primitive's re-sampling of its start point.
     pub seed: u64,
+    /// The first route entry the tree runs (0: the whole route). The entries
+    /// before it are taken as done: the tree starts by reading the measured
+    /// TCP pose into `{handoff_<first_entry>}`.
+    pub first_entry: usize,
+    /// How many route entries the tree runs from `first_entry`; `None`: to the
+    /// route's end. Each entry still gets its neighbours' poses from the whole
+    /// route.
+    pub entries: Option<usize>,
 }
 
 /// The primitive that handles a fixture type.
@@ -41,7 +49,8 @@ fn pose_text(p: &Pose2D) -> String {
 
 /// Assembles an already validated task.
 ///
-/// The main tree is a Sequence: `ReadTcpPose` writes `{handoff_0}`, then route
+/// The main tree is a Sequence: `ReadTcpPose` writes `{handoff_<first>}` (the
+/// first entry run, [`AssemblyOptions::first_entry`], 0 by default), then route
 /// entry `i` runs its primitive with `start_pose="{handoff_i}"` and
 /// `end_pose="{handoff_<i+1>}"`, its fixture's pose, its neighbours' poses and,
 /// for a pivot, its wrap. Only ports the primitive declares are passed.
@@ -54,9 +63,20 @@ pub fn assemble_with(
         return Err(AssemblyError::EmptyRoute);
     }
     let n = task.route.len();
+    let first = options.first_entry;
+    let end = options
+        .entries
+        .map_or(n, |count| first.saturating_add(count).min(n));
+    if first >= n || end <= first {
+        return Err(AssemblyError::EntryRange {
+            first,
+            count: end.saturating_sub(first),
+            route_len: n,
+        });
+    }
     let mut body = String::new();
     let mut entries = Vec::new();
-    for (i, fixture) in task.route.iter().enumerate() {
+    for (i, fixture) in task.route.iter().enumerate().take(end).skip(first) {
         let kind = fixture
             .kind
             .ok_or_else(|| AssemblyError::MissingFixtureType {
@@ -119,7 +139,7 @@ pub fn assemble_with(
         );
     }
     let xml = format!(
-        "<root BTCPP_format=\"4\" main_tree_to_execute=\"{TASK_TREE_ID}\">\n  <BehaviorTree ID=\"{TASK_TREE_ID}\">\n    <Sequence name=\"{}\">\n      <ReadTcpPose name=\"hand-off 0\" pose=\"{{handoff_0}}\"/>\n{body}    </Sequence>\n  </BehaviorTree>\n  <TreeNodesModel>\n{model}  </TreeNodesModel>\n</root>\n",
+        "<root BTCPP_format=\"4\" main_tree_to_execute=\"{TASK_TREE_ID}\">\n  <BehaviorTree ID=\"{TASK_TREE_ID}\">\n    <Sequence name=\"{}\">\n      <ReadTcpPose name=\"hand-off {first}\" pose=\"{{handoff_{first}}}\"/>\n{body}    </Sequence>\n  </BehaviorTree>\n  <TreeNodesModel>\n{model}  </TreeNodesModel>\n</root>\n",
         escape(&format!("task {}", task.board_id))
     );
     let lib = trees.with_source("<assembled task>", &xml)?;

@@ -114,6 +114,16 @@ pub enum AssemblyError {
     /// The route is empty.
     #[error("route is empty")]
     EmptyRoute,
+    /// The route entries asked for are not in the route.
+    #[error("route entries {first}..{first}+{count} are not in a route of {route_len}")]
+    EntryRange {
+        /// The first entry asked for.
+        first: usize,
+        /// How many entries that leaves.
+        count: usize,
+        /// The route's length.
+        route_len: usize,
+    },
     /// The tree library lacks a subtree the assembly needs.
     #[error("tree library has no <BehaviorTree ID=\"{0}\">")]
     MissingTree(String),
@@ -129,6 +139,7 @@ impl AssemblyError {
             AssemblyError::MissingFixtureType { .. } => "missing_fixture_type",
             AssemblyError::MissingWrap { .. } => "missing_wrap",
             AssemblyError::EmptyRoute => "empty_route",
+            AssemblyError::EntryRange { .. } => "entry_range",
             AssemblyError::MissingTree(_) => "missing_tree",
             AssemblyError::Load(_) => "load",
         }

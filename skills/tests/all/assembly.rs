@@ -54,7 +54,15 @@ fn a_six_fixture_task_assembles_into_one_subtree_per_entry_with_hand_offs() {
     let nodes = NodeLibrary::standard();
     let trees = TreeLibrary::builtin(&nodes).unwrap();
     let task = six_fixture_task();
-    let def = assemble_with(&task, &trees, &AssemblyOptions { seed: 7 }).unwrap();
+    let def = assemble_with(
+        &task,
+        &trees,
+        &AssemblyOptions {
+            seed: 7,
+            ..AssemblyOptions::default()
+        },
+    )
+    .unwrap();
     let all = def.nodes();
     for (i, n) in all.iter().enumerate() {
         assert_eq!(n.id as usize, i, "ids are pre-order indices");

@@ -33,6 +33,7 @@ pub(crate) fn nominal_scenario(task: Task) -> Scenario {
         initial_centreline_in_board_m: Vec::new(),
         gripper_force_error: 0.0,
         plug_roll_flipped: false,
+        held_start: None,
     }
 }
 
