@@ -449,7 +449,17 @@ impl Cell {
     /// Validates and assembles `task`, builds its tree and starts the control
     /// loop on its own thread. Returns once the loop is started, before it ticks.
     pub fn start(&self, task: &Task) -> Result<Arc<Execution>, ApiError> {
-        let plan = self.skills.plan(task)?;
+        self.start_with(task, &cablebt_skills::AssemblyOptions::default())
+    }
+
+    /// [`Cell::start`] with the tree assembled with `options` (a sub-range of
+    /// the route: the benches' per-primitive trials).
+    pub fn start_with(
+        &self,
+        task: &Task,
+        options: &cablebt_skills::AssemblyOptions,
+    ) -> Result<Arc<Execution>, ApiError> {
+        let plan = self.skills.plan_with(task, options)?;
         let tree = Tree::new(&plan.tree, self.skills.nodes(), self.rig.clone())?;
         let mut state = self.state.lock();
         if state.closed {

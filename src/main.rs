@@ -133,6 +133,34 @@ enum BenchCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Table I: each primitive on its own trial setup (fixture poses drawn per
+    /// trial, the cable as the previous primitive would leave it), judged by
+    /// the referee after release.
+    Primitives {
+        #[command(flatten)]
+        sweep: SweepArgs,
+        /// Only these rows (follow, pivot, slot, insert; comma separated).
+        #[arg(long, value_delimiter = ',')]
+        rows: Vec<String>,
+    },
+    /// Table II: every board file in a folder end to end, judged by the
+    /// referee after release, failures by mode A to D.
+    Pipeline {
+        /// The folder of board files (task JSON).
+        #[arg(long, default_value = "boards")]
+        boards: PathBuf,
+        #[command(flatten)]
+        sweep: SweepArgs,
+    },
+    /// Joins the JSON reports of shards of one sweep into its table.
+    Merge {
+        /// The shards' reports.
+        #[arg(required = true)]
+        reports: Vec<PathBuf>,
+        /// Also write the merged report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// The behaviour-tree runtime's own cost: a task's whole tree ticked on the
     /// simulated cell, each tick's time less the time inside device calls
     /// (p50, p99, max).
@@ -153,6 +181,33 @@ enum BenchCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+}
+
+/// What the Table I and Table II sweeps share.
+#[derive(Debug, clap::Args)]
+struct SweepArgs {
+    /// Trials a row.
+    #[arg(long)]
+    trials: usize,
+    /// The baseline without tactile sensing: the open-loop trees, and no
+    /// tactile source on the rig.
+    #[arg(long)]
+    no_tactile: bool,
+    /// The sweep's base seed (trial i of every row has seed + i).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Also write the report (rows and every trial) as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Run only shard K of N (trial i of the sweep runs in shard i mod N).
+    #[arg(long, default_value = "0/1")]
+    shard: cablebt::bench::Shard,
+    /// Trials run at once; every core by default.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Aborts a trial still going after this much simulated time, s.
+    #[arg(long, default_value_t = 300.0)]
+    max_sim_s: f64,
 }
 
 #[derive(Debug, Subcommand)]
@@ -255,6 +310,15 @@ fn main() -> ExitCode {
                     json,
                 },
         } => bench_tick(&task, seed, rate_hz, max_sim_s, json.as_deref()),
+        Command::Bench {
+            command: BenchCommand::Primitives { sweep, rows },
+        } => bench_primitives(&sweep, &rows),
+        Command::Bench {
+            command: BenchCommand::Pipeline { boards, sweep },
+        } => bench_pipeline(&boards, &sweep),
+        Command::Bench {
+            command: BenchCommand::Merge { reports, json },
+        } => bench_merge(&reports, json.as_deref()),
         Command::Tactile {
             command:
                 TactileCommand::View {
@@ -668,6 +732,74 @@ fn bench_sim(
         println!("report: {}", json.display());
     }
     Ok(())
+}
+
+fn bench_run(sweep: &SweepArgs) -> Result<cablebt::bench::BenchRun> {
+    if sweep.trials == 0 {
+        bail!("--trials must be at least 1");
+    }
+    if !(sweep.max_sim_s.is_finite() && sweep.max_sim_s > 0.0) {
+        bail!(
+            "--max-sim-s must be a positive number, not {}",
+            sweep.max_sim_s
+        );
+    }
+    let mut run = cablebt::bench::BenchRun::new(sweep.seed, sweep.trials, !sweep.no_tactile);
+    run.shard = sweep.shard;
+    if let Some(threads) = sweep.threads {
+        if threads == 0 {
+            bail!("--threads must be at least 1");
+        }
+        run.threads = threads;
+    }
+    run.control.max_duration_s = sweep.max_sim_s;
+    Ok(run)
+}
+
+/// Prints a report's table (and writes its JSON when asked).
+fn print_report(report: &cablebt::bench::Report, json: Option<&Path>) -> Result<()> {
+    println!(
+        "bench {}: seed {}, {} trial(s) a row, {} tactile, shard(s) {:?} of {}, {:.1} s wall",
+        report.benchmark,
+        report.seed,
+        report.trials_per_row,
+        if report.tactile { "with" } else { "without" },
+        report.shards,
+        report.shard_count,
+        report.wall_time_s
+    );
+    print!("{}", report.to_markdown());
+    if let Some(out) = json {
+        std::fs::write(out, serde_json::to_string_pretty(report)?)
+            .with_context(|| format!("writing {}", out.display()))?;
+        println!("report: {}", out.display());
+    }
+    Ok(())
+}
+
+fn bench_primitives(sweep: &SweepArgs, rows: &[String]) -> Result<()> {
+    let run = bench_run(sweep)?;
+    let report = cablebt::bench::primitives::run(&run, rows)?;
+    print_report(&report, sweep.json.as_deref())
+}
+
+fn bench_pipeline(boards: &Path, sweep: &SweepArgs) -> Result<()> {
+    let run = bench_run(sweep)?;
+    let report = cablebt::bench::pipeline::run(&run, boards)?;
+    print_report(&report, sweep.json.as_deref())
+}
+
+fn bench_merge(paths: &[PathBuf], json: Option<&Path>) -> Result<()> {
+    let mut reports = Vec::new();
+    for path in paths {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let report: cablebt::bench::Report = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a bench report", path.display()))?;
+        reports.push(report);
+    }
+    let merged = cablebt::bench::Report::merge(reports)?;
+    print_report(&merged, json)
 }
 
 fn tactile_view(

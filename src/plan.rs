@@ -1,7 +1,9 @@
 //! From a task to a tree: validation, then assembly from the shipped tree library.
 
 use cablebt_core::{Task, cable_path_lower_bound_m, validate_task};
-use cablebt_skills::{NodeInfo, NodeLibrary, SkillInfo, TreeDef, TreeLibrary, assemble};
+use cablebt_skills::{
+    AssemblyOptions, NodeInfo, NodeLibrary, SkillInfo, TreeDef, TreeLibrary, assemble_with,
+};
 
 use crate::error::ApiError;
 
@@ -38,6 +40,16 @@ impl SkillSet {
         Ok(SkillSet { nodes, trees })
     }
 
+    /// The baseline without tactile sensing (`--no-tactile`): the same
+    /// trajectories generated analytically and run open loop.
+    ///
+    /// For now this is the standard set: the baseline trees
+    /// (`trees/baseline/*.xml`) are written on another branch and replace this
+    /// body when the branches are merged.
+    pub fn baseline() -> Result<SkillSet, ApiError> {
+        SkillSet::standard()
+    }
+
     /// The node library trees are built with.
     pub fn nodes(&self) -> &NodeLibrary {
         &self.nodes
@@ -55,8 +67,14 @@ impl SkillSet {
 
     /// Runs every validation check, then assembles the tree. Nothing moves.
     pub fn plan(&self, task: &Task) -> Result<Plan, ApiError> {
+        self.plan_with(task, &AssemblyOptions::default())
+    }
+
+    /// Runs every validation check, then assembles the tree with `options`
+    /// (a sub-range of the route, the insertion's seed). Nothing moves.
+    pub fn plan_with(&self, task: &Task, options: &AssemblyOptions) -> Result<Plan, ApiError> {
         validate_task(task).map_err(|errors| ApiError::InvalidTask { errors })?;
-        let tree = assemble(task, &self.trees)?;
+        let tree = assemble_with(task, &self.trees, options)?;
         Ok(Plan {
             nodes: tree.nodes(),
             tree,

@@ -8,8 +8,12 @@
 use std::time::Duration;
 
 use cablebt_core::Task;
+use cablebt_sim::Scenario;
+use cablebt_sim::history::History;
 use cablebt_sim::judging::referee::{TaskVerdict, judge_task};
 use cablebt_sim::release::{ReleaseReport, release_and_clear};
+use cablebt_sim::start::HeldStart;
+use cablebt_skills::AssemblyOptions;
 
 use crate::config::ControlConfig;
 use crate::error::ApiError;
@@ -31,6 +35,44 @@ pub struct SimRunOptions {
     pub control: ControlConfig,
 }
 
+/// The trees a simulated run assembles its task from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TreeSet {
+    /// The tactile primitives ([`SkillSet::standard`]).
+    #[default]
+    Tactile,
+    /// The open-loop baseline without tactile sensing ([`SkillSet::baseline`]).
+    Baseline,
+}
+
+/// A simulated run in full: [`SimRunOptions`] and what a bench trial varies
+/// beyond them.
+#[derive(Debug, Clone)]
+pub struct SimTrial {
+    /// The board, seed, tactile source and control loop.
+    pub options: SimRunOptions,
+    /// The trees.
+    pub trees: TreeSet,
+    /// How the task is assembled (the route entries run, the insertion's seed).
+    pub assembly: AssemblyOptions,
+    /// The cable already held in the fingers at the start (a per-primitive
+    /// trial), or `None` for the drawn starting layout.
+    pub held_start: Option<HeldStart>,
+}
+
+impl SimTrial {
+    /// The whole task with the tactile trees from the drawn layout: what
+    /// [`run_on_sim`] runs.
+    pub fn of(options: SimRunOptions) -> SimTrial {
+        SimTrial {
+            options,
+            trees: TreeSet::Tactile,
+            assembly: AssemblyOptions::default(),
+            held_start: None,
+        }
+    }
+}
+
 /// How a simulated run ended.
 #[derive(Debug, Clone)]
 pub struct SimRunOutcome {
@@ -43,6 +85,10 @@ pub struct SimRunOutcome {
     pub verdict: TaskVerdict,
     /// Snapshots in the recorded history.
     pub history_len: usize,
+    /// The trial as drawn (for the referee's other judgements).
+    pub scenario: Scenario,
+    /// The recorded history, to the settled state after the release.
+    pub history: History,
 }
 
 /// Runs `task` on a simulated cell built from `options`, calling `on_event` with
@@ -50,12 +96,37 @@ pub struct SimRunOutcome {
 pub fn run_on_sim(
     task: &Task,
     options: &SimRunOptions,
+    on_event: impl FnMut(&Event),
+) -> Result<SimRunOutcome, ApiError> {
+    run_trial_on_sim(task, &SimTrial::of(options.clone()), on_event)
+}
+
+/// [`run_on_sim`] in full: the trees, the route entries and the start are the
+/// trial's. The end is the same: the runner releases, then the referee judges
+/// the whole task (the outcome keeps the scenario and the history for the
+/// referee's judgement of single operations).
+pub fn run_trial_on_sim(
+    task: &Task,
+    trial: &SimTrial,
     mut on_event: impl FnMut(&Event),
 ) -> Result<SimRunOutcome, ApiError> {
-    let simulated = SimulatedCell::new(&options.board, options.seed, options.touch)?;
+    let options = &trial.options;
+    let scenario = match &trial.held_start {
+        None => Scenario::draw(&options.board, options.seed),
+        Some(held) => Scenario::draw_held(&options.board, options.seed, held).map_err(|e| {
+            ApiError::Backend {
+                detail: e.to_string(),
+            }
+        })?,
+    };
+    let simulated = SimulatedCell::from_scenario(scenario, options.touch)?;
     let rig = cablebt_hw::limits::limit_rig(simulated.rig.clone());
-    let cell = Cell::new(rig, SkillSet::standard()?, options.control);
-    let execution = cell.start(task)?;
+    let skills = match trial.trees {
+        TreeSet::Tactile => SkillSet::standard()?,
+        TreeSet::Baseline => SkillSet::baseline()?,
+    };
+    let cell = Cell::new(rig, skills, options.control);
+    let execution = cell.start_with(task, &trial.assembly)?;
     let mut next = 0;
     loop {
         let (events, _) = execution.events_from(next);
@@ -84,5 +155,7 @@ pub fn run_on_sim(
         release,
         verdict,
         history_len: history.len(),
+        scenario,
+        history,
     })
 }

@@ -25,6 +25,9 @@ pub enum TouchSource {
     /// The simulator's ground truth of the pad contact, with the sensor's latency.
     /// An oracle for debugging skills; never for reported results.
     GroundTruth,
+    /// No tactile state source at all (the baseline without tactile
+    /// sensing): the rig's touch fails and no perception calibration runs.
+    Off,
 }
 
 /// A simulated cell and the rig that drives it.
@@ -45,8 +48,19 @@ impl SimulatedCell {
     /// The cell of `board` (the fixtures' nominal poses) with the noise `seed`
     /// draws, its tactile state from `touch`.
     pub fn new(board: &Task, seed: u64, touch: TouchSource) -> Result<SimulatedCell, ApiError> {
-        let sim = SimCell::new(Scenario::draw(board, seed));
+        SimulatedCell::from_scenario(Scenario::draw(board, seed), touch)
+    }
+
+    /// The cell of a drawn `scenario` (its seed also seeds the simulated
+    /// sensor's calibration), its tactile state from `touch`.
+    pub fn from_scenario(
+        scenario: Scenario,
+        touch: TouchSource,
+    ) -> Result<SimulatedCell, ApiError> {
+        let seed = scenario.seed;
+        let sim = SimCell::new(scenario);
         let rig = match touch {
+            TouchSource::Off => sim.rig_without_touch(),
             TouchSource::GroundTruth => sim.rig_with_ground_truth_touch(),
             TouchSource::Perception => {
                 let sensor: Arc<dyn TactileSensor> = sim.tactile_sensor();

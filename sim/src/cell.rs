@@ -158,7 +158,7 @@ impl SimCell {
         let kinect = KinectModel::new(&scenario);
         let mut history = History::default();
         history.record_if_due(&world);
-        let state = CellState {
+        let mut state = CellState {
             world,
             tactile: GelSightStream::new(scenario.seed, 0.0),
             kinect,
@@ -168,6 +168,13 @@ impl SimCell {
             history,
             scenario,
         };
+        if state.scenario.held_start.is_some() {
+            // The sensors run a moment on the held cable, so the first
+            // GelSight frames have arrived when the cell is handed out.
+            while state.world.time_s < crate::start::SENSOR_WARMUP_S {
+                state.step();
+            }
+        }
         SimCell {
             state: Arc::new(Mutex::new(state)),
         }

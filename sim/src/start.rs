@@ -26,7 +26,9 @@
 //! given pose with the fingers open [`GRASP_START_GAP_M`] wider than the
 //! cable, closes them with the given grasp force (the gripper's own grasp, at
 //! [`GRASP_SPEED_M_PER_S`]), and lets the world run [`HELD_SETTLE_S`] with the
-//! arm holding still before the clock starts at 0.
+//! arm holding still before the clock starts at 0; the sensors then run for
+//! [`SENSOR_WARMUP_S`] (history recorded) so the first GelSight frames have
+//! arrived when the trial begins.
 
 use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 use rand_pcg::Pcg64;
@@ -55,6 +57,10 @@ pub const GRASP_SPEED_M_PER_S: f64 = 0.05;
 pub const GRASP_TIMEOUT_S: f64 = 0.5;
 /// How long the world runs after the grasp before the clock starts, s.
 pub const HELD_SETTLE_S: f64 = 0.3;
+/// How long the sensors then run on the held cable before the cell is handed
+/// out (the GelSight's 75 ms latency and a few frames), s: a held trial's
+/// clock starts at this time, the recorded history at 0.
+pub const SENSOR_WARMUP_S: f64 = 0.2;
 
 /// The cable held in the fingers at the start of a trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

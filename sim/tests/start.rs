@@ -110,6 +110,11 @@ fn a_held_start_holds_the_cable_taut_from_the_clamp_and_the_referee_reads_it() {
     assert!((held_at - k as f64 * l).abs() < 0.015, "held at {held_at}");
     assert!(pressed > 0.5, "the pad feels {pressed} N");
     assert!(start.gripper_width_m < spec::cable::DIAMETER_M);
+    let frame = cell.tactile_sensor().latest_frame().unwrap();
+    assert!(
+        frame.is_some(),
+        "no GelSight frame has arrived at the start"
+    );
 
     // Taut: the span from the exit to the grasp stays near the straight line.
     let exit = start.cable_centreline_in_board_m[0];

@@ -18,6 +18,12 @@ use std::sync::mpsc;
 
 use serde::{Deserialize, Serialize};
 
+pub mod pipeline;
+pub mod primitives;
+mod trial;
+
+pub use trial::{BenchRun, reason_class};
+
 /// The failure modes of the paper's Table II, as reports name them.
 pub const FAILURE_MODES: [&str; 4] = ["A", "B", "C", "D"];
 
@@ -51,6 +57,10 @@ pub struct TrialRecord {
     pub sim_time_s: f64,
     /// Wall-clock time the trial took, s.
     pub wall_time_s: f64,
+    /// How the tree's execution ended, one line (state, simulated time, its
+    /// own failure reason).
+    #[serde(default)]
+    pub execution: Option<String>,
 }
 
 /// Which part of a sweep this process runs.
@@ -81,6 +91,12 @@ pub enum BenchError {
     #[error("reports: {problem}")]
     Mismatch {
         /// What differs.
+        problem: String,
+    },
+    /// A benchmark's input cannot be used (a boards folder, a row name).
+    #[error("{problem}")]
+    Input {
+        /// What is wrong, naming the file or the option.
         problem: String,
     },
     /// Two shards ran the same trial.
@@ -183,7 +199,8 @@ pub struct Row {
     pub successes: usize,
     /// Failures by mode, every mode present.
     pub failure_modes: BTreeMap<String, usize>,
-    /// Failures by reason.
+    /// Failures by reason, the reasons' figures masked ([`reason_class`]) so
+    /// that alike failures count together (each trial keeps its own).
     pub failure_reasons: BTreeMap<String, usize>,
     /// Median simulated time a trial, s.
     pub median_sim_time_s: f64,
@@ -261,7 +278,10 @@ fn rows_of(trials: &[TrialRecord]) -> Vec<Row> {
             for r in records.iter().filter(|r| !r.success) {
                 let mode = r.failure_mode.clone().unwrap_or_else(|| "none".to_owned());
                 *failure_modes.entry(mode).or_default() += 1;
-                let reason = r.reason.clone().unwrap_or_else(|| "(no reason)".to_owned());
+                let reason = r
+                    .reason
+                    .as_deref()
+                    .map_or_else(|| "(no reason)".to_owned(), reason_class);
                 *failure_reasons.entry(reason).or_default() += 1;
             }
             Row {
@@ -443,6 +463,7 @@ mod tests {
             reason: (!success).then(|| format!("stuck at {}", spec.row)),
             sim_time_s: spec.seed as f64,
             wall_time_s: 1.0,
+            execution: None,
         }
     }
 
