@@ -279,3 +279,65 @@ fn the_assembled_task_runs_on_the_cell_like_mock_within_the_limits() {
         "the follow from START succeeds"
     );
 }
+
+#[test]
+fn a_sub_range_of_a_route_assembles_alone_with_its_neighbours_and_the_measured_hand_off() {
+    let nodes = NodeLibrary::standard();
+    let trees = TreeLibrary::builtin(&nodes).unwrap();
+    let task = six_fixture_task();
+    let options = AssemblyOptions {
+        first_entry: 2,
+        entries: Some(1),
+        ..AssemblyOptions::default()
+    };
+    let def = assemble_with(&task, &trees, &options).unwrap();
+    let all = def.nodes();
+    let root = &all[0];
+    assert_eq!(root.children.len(), 2, "the hand-off read and one entry");
+    let read = &all[root.children[0] as usize];
+    assert_eq!(read.kind, "ReadTcpPose");
+    assert_eq!(
+        read.ports
+            .iter()
+            .find(|(p, _)| p == "pose")
+            .map(|(_, v)| v.as_str()),
+        Some("{handoff_2}")
+    );
+    let entry = &all[root.children[1] as usize];
+    let info = entry.primitive.as_ref().unwrap();
+    assert_eq!((info.route_index, info.primitive.as_str()), (2, "slot"));
+    let port = |k: &str| {
+        entry
+            .ports
+            .iter()
+            .find(|(p, _)| p == k)
+            .map(|(_, v)| v.clone())
+    };
+    assert_eq!(port("start_pose"), Some("{handoff_2}".to_string()));
+    assert_eq!(
+        port("prev_fixture"),
+        Some(PortValue::Pose2D(task.route[1].pose).to_text())
+    );
+    assert_eq!(
+        port("next_fixture"),
+        Some(PortValue::Pose2D(task.route[3].pose).to_text())
+    );
+    Tree::new(&def, &nodes, MockRig::new().rig()).unwrap();
+
+    // To the end of the route by default; nothing outside it.
+    let rest = AssemblyOptions {
+        first_entry: 4,
+        ..AssemblyOptions::default()
+    };
+    let def = assemble_with(&task, &trees, &rest).unwrap();
+    assert_eq!(def.nodes()[0].children.len(), 3);
+    for bad in [(6, None), (2, Some(0))] {
+        let options = AssemblyOptions {
+            first_entry: bad.0,
+            entries: bad.1,
+            ..AssemblyOptions::default()
+        };
+        let err = assemble_with(&task, &trees, &options).unwrap_err();
+        assert!(matches!(err, AssemblyError::EntryRange { .. }), "{err}");
+    }
+}
