@@ -2,7 +2,8 @@
 
 use cablebt_core::{Task, cable_path_lower_bound_m, validate_task};
 use cablebt_skills::{
-    NodeInfo, NodeLibrary, ParamSet, SkillInfo, TreeDef, TreeLibrary, TreeParams, assemble,
+    AssemblyOptions, NodeInfo, NodeLibrary, ParamSet, SkillInfo, TreeDef, TreeLibrary, TreeParams,
+    assemble_with,
 };
 
 use crate::error::ApiError;
@@ -98,8 +99,14 @@ impl SkillSet {
 
     /// Runs every validation check, then assembles the tree. Nothing moves.
     pub fn plan(&self, task: &Task) -> Result<Plan, ApiError> {
+        self.plan_with(task, &AssemblyOptions::default())
+    }
+
+    /// Runs every validation check, then assembles the tree with `options`
+    /// (a sub-range of the route, the insertion's seed). Nothing moves.
+    pub fn plan_with(&self, task: &Task, options: &AssemblyOptions) -> Result<Plan, ApiError> {
         validate_task(task).map_err(|errors| ApiError::InvalidTask { errors })?;
-        let tree = assemble(task, &self.trees)?;
+        let tree = assemble_with(task, &self.trees, options)?;
         Ok(Plan {
             nodes: tree.nodes(),
             tree,
