@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
 
 use crate::TactileError;
@@ -317,19 +317,24 @@ fn fit_scales(
         .map(|o| fit_field(&o.rest_m, &o.displacement_m, &o.contact, field))
         .collect::<Option<Vec<_>>>()?;
     let saturated = saturated_half_width_m(observations);
-    // Normal: [1, pressed area (mm^2), spread (mm)] -> N on the imprints that
-    // still widen, [1, spread (mm)] -> N on all (the spreading grows with the
-    // force whatever the imprint), in mm for conditioning.
-    let mut ata = Matrix3::<f64>::zeros();
-    let mut atb = Vector3::<f64>::zeros();
+    // Normal, on the imprints that still widen: the pressed area alone,
+    // through the origin (no area, no force). The spreading grows with the
+    // force as well, but there it only repeats what the area says, with 5 to
+    // 10 times its frame-to-frame noise (0.3 to 0.5 N at the spec's marker
+    // jitter against 0.02 to 0.1 N), and a free offset is pulled by the
+    // calibration's odd imprints (cut by the pad's edge, ends under markers)
+    // to about -0.9 N on every ordinary grip. On all imprints: [1, spread
+    // (mm)] -> N (the spreading grows with the force whatever the imprint),
+    // in mm for conditioning; it serves the saturated ones.
+    let (mut area_force, mut area_sq) = (0.0, 0.0);
     let mut sat_ata = Matrix2::<f64>::zeros();
     let mut sat_atb = Vector2::<f64>::zeros();
     let (mut shift_dot, mut shift_sq, mut twist_dot, mut twist_sq) = (0.0, 0.0, 0.0, 0.0);
     for (o, f) in observations.iter().zip(&fits) {
         if o.contact.semi_minor_m < saturated {
-            let row = Vector3::new(1.0, o.contact.pressed_area_m2() * 1e6, f.spread_m * 1e3);
-            ata += row * row.transpose();
-            atb += row * o.load.normal_force_n;
+            let area_mm2 = o.contact.pressed_area_m2() * 1e6;
+            area_force += area_mm2 * o.load.normal_force_n;
+            area_sq += area_mm2 * area_mm2;
         }
         let row = Vector2::new(1.0, f.spread_m * 1e3);
         sat_ata += row * row.transpose();
@@ -339,15 +344,17 @@ fn fit_scales(
         twist_dot += f.twist_m * o.load.torque_nm;
         twist_sq += f.twist_m * f.twist_m;
     }
-    let normal = ata.cholesky()?.solve(&atb);
     let by_spread = sat_ata.cholesky()?.solve(&sat_atb);
+    if area_sq <= 0.0 {
+        return None;
+    }
     if shift_sq <= 0.0 || twist_sq <= 0.0 {
         return None;
     }
     let scales = ForceScales {
-        normal_offset_n: normal[0],
-        normal_n_per_area_m2: normal[1] * 1e6,
-        normal_n_per_spread_m: normal[2] * 1e3,
+        normal_offset_n: 0.0,
+        normal_n_per_area_m2: area_force / area_sq * 1e6,
+        normal_n_per_spread_m: 0.0,
         saturated_half_width_m: saturated,
         saturated_offset_n: by_spread[0],
         saturated_n_per_spread_m: by_spread[1] * 1e3,

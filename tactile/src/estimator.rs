@@ -16,12 +16,13 @@ use crate::pipeline::{TactileMeasurement, TactilePipeline};
 
 /// Measurements kept for interpolation and rates.
 const HISTORY: usize = 10;
-/// Window of the least-squares rates of normal force and torque, s (three frame
-/// periods: four frames, short for collisions).
+/// Window of the least-squares rate of the torque, s (three frame periods:
+/// four frames, short for collisions, which turn the cable fast).
 const RATE_WINDOW_S: f64 = 3.0 / spec::FRAME_RATE_HZ;
-/// Window of the shear rate, s (six frame periods: tension rises slowly, and a
-/// longer window averages the shear's frame-to-frame noise).
-const SHEAR_RATE_WINDOW_S: f64 = 6.0 / spec::FRAME_RATE_HZ;
+/// Window of the shear and normal-force rates, s (six frame periods: tension
+/// and grip force change slowly, and a longer window averages their
+/// frame-to-frame noise; the pressed area moves a pixel row at a time).
+const SLOW_RATE_WINDOW_S: f64 = 6.0 / spec::FRAME_RATE_HZ;
 
 /// How the estimator turns frames into a state at a given time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +56,7 @@ impl Default for EstimatorConfig {
 ///   100 ms) before `now_s`, or no frame has come yet, the call fails with
 ///   [`HwError::StaleData`] (`age_s` infinite before the first frame).
 /// - Rates are least-squares slopes over the frames up to the one after the
-///   stamp: the last 50 ms for normal force and torque, 100 ms for the shear; `contact` and `markers_tracked` come from the frame nearest the
+///   stamp: the last 50 ms for the torque, 100 ms for the shear and the normal force; `contact` and `markers_tracked` come from the frame nearest the
 ///   stamp, and contact geometry is interpolated only between frames that both
 ///   show contact.
 pub struct TactileEstimator<S: TactileSensor + ?Sized> {
@@ -198,10 +199,10 @@ pub(crate) fn state_at(
             .filter(|m| m.captured_at_s >= b.captured_at_s - length_s - 1e-9)
             .collect()
     };
-    let short = window(RATE_WINDOW_S);
-    state.normal_force_rate_n_per_s = slope(&short, |m| m.normal_force_n);
-    state.torque_rate_nm_per_s = slope(&short, |m| m.torque_nm);
-    state.shear_rate_n_per_s = slope(&window(SHEAR_RATE_WINDOW_S), |m| m.shear_n.norm());
+    state.torque_rate_nm_per_s = slope(&window(RATE_WINDOW_S), |m| m.torque_nm);
+    let slow = window(SLOW_RATE_WINDOW_S);
+    state.normal_force_rate_n_per_s = slope(&slow, |m| m.normal_force_n);
+    state.shear_rate_n_per_s = slope(&slow, |m| m.shear_n.norm());
     state
 }
 

@@ -78,16 +78,10 @@ fn state_is_interpolated_in_time_with_its_age() {
 }
 
 /// The interpolated normal force on a 5 to 45 N ramp within 1 N of the ramp,
-/// and its rate within 6 N/s of 40 N/s, at every tick.
-///
-/// Ignored: it fails on the simulator's honest imprint (a strip whose width
-/// grows with force, fresh pixel noise, 0.3 px marker jitter). The frame-to-frame
-/// normal force wobbles by about 0.5 N: the force is off by up to 1.06 N and the
-/// four-frame least-squares rate by up to about 19 N/s (on the old fixed-ellipse
-/// imprint both held). Open work in the perception; run it with `--ignored` to
-/// see the figures.
+/// and its rate within 6 N/s of 40 N/s, at every tick, on the simulator's
+/// honest imprint (a strip whose width grows with force, fresh pixel noise,
+/// 0.3 px marker jitter).
 #[test]
-#[ignore = "fails on the honest GelSight imprint: force 1.06 N off (limit 1), rate ~19 N/s off (limit 6); perception work open"]
 fn normal_force_and_its_rate_follow_a_ramp() {
     let ramp = |t: f64| 5.0 + 40.0 * t.min(1.0);
     let (mut worst_rate_err, mut worst_force_err): (f64, f64) = (0.0, 0.0);
