@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::TactileError;
 use crate::image::{HEIGHT, PIXELS, WIDTH, normalize_axis_angle, pixel_to_pad_m};
+use crate::lighting::{LightingTracker, REFRESH_STEP};
 use crate::regions::Regions;
 use cablebt_core::spec::tactile as spec;
 
@@ -80,7 +81,12 @@ impl ContactEllipse {
 /// work, runs of the sparse masks for the regions).
 pub(crate) struct Segmenter {
     params: SegmentationParams,
-    /// The gel's colour with the markers closed over, RGB8.
+    /// The reference's gel with the markers closed over, RGB8.
+    reference_gel_rgb: Mat,
+    /// The lights' gains the gel below is scaled by, and their tracker.
+    applied_gain: [f64; 3],
+    lighting: LightingTracker,
+    /// The gel's colour at the tracked lighting, RGB8.
     gel_rgb: Mat,
     /// Its grey level (OpenCV's RGB to grey weights), per pixel.
     gel_grey: Mat,
@@ -121,9 +127,39 @@ impl Segmenter {
         imgproc::cvt_color_def(&gel_rgb, &mut gel_grey, imgproc::COLOR_RGB2GRAY)?;
         let mut dark_below = Mat::default();
         gel_grey.convert_to(&mut dark_below, CV_8U, params.marker_dark_ratio, 0.0)?;
+        // The reference's markers, grown by how far they move under load:
+        // the lighting is tracked on the gel outside them.
+        let flat = Mat::new_rows_cols_with_data(HEIGHT as i32, 3 * WIDTH as i32, reference_rgb)?;
+        let mut reference_grey = Mat::default();
+        imgproc::cvt_color_def(
+            &flat.reshape(3, HEIGHT as i32)?,
+            &mut reference_grey,
+            imgproc::COLOR_RGB2GRAY,
+        )?;
+        let mut reference_markers = Mat::default();
+        opencv::core::compare(&reference_grey, &dark_below, &mut reference_markers, CMP_LT)?;
+        let clearance = 2 * crate::lighting::MARKER_CLEARANCE_PX + 1;
+        let mut near_marker = Mat::default();
+        imgproc::dilate(
+            &reference_markers,
+            &mut near_marker,
+            &imgproc::get_structuring_element(
+                imgproc::MORPH_RECT,
+                Size::new(clearance, clearance),
+                Point::new(-1, -1),
+            )?,
+            Point::new(-1, -1),
+            1,
+            BORDER_CONSTANT,
+            Scalar::all(0.0),
+        )?;
+        let lighting = LightingTracker::new(reference_rgb, near_marker.data_bytes()?, WIDTH);
         let side = 2 * params.marker_guard_px.max(0) + 1;
         Ok(Segmenter {
             params,
+            reference_gel_rgb: gel_rgb.clone(),
+            applied_gain: [1.0; 3],
+            lighting,
             gel_rgb,
             gel_grey,
             dark_below,
@@ -173,6 +209,15 @@ impl Segmenter {
         // The bytes as a 240 x 960 single-channel image, viewed as 240 x 320 RGB.
         let flat = Mat::new_rows_cols_with_data(HEIGHT as i32, 3 * WIDTH as i32, rgb)?;
         let frame = flat.reshape(3, HEIGHT as i32)?;
+        self.lighting.update(rgb);
+        let gain = self.lighting.gain();
+        if gain
+            .iter()
+            .zip(&self.applied_gain)
+            .any(|(g, a)| (g - a).abs() >= REFRESH_STEP)
+        {
+            self.rescale_gel(gain)?;
+        }
         imgproc::cvt_color_def(&frame, &mut self.grey, imgproc::COLOR_RGB2GRAY)?;
         opencv::core::compare(&self.grey, &self.dark_below, &mut self.marker_mask, CMP_LT)?;
         opencv::core::absdiff(&frame, &self.gel_rgb, &mut self.diff_rgb)?;
@@ -186,6 +231,31 @@ impl Segmenter {
         )?;
         // Saturating: 255 - 255 = 0 on markers.
         opencv::core::subtract_def(&self.changed, &self.marker_mask, &mut self.contact_raw)?;
+        Ok(())
+    }
+
+    /// Each light's gain relative to the reference, as tracked.
+    pub(crate) fn lighting_gain(&self) -> [f64; 3] {
+        self.lighting.gain()
+    }
+
+    /// The gel, its grey level and the marker threshold at the lights' `gain`.
+    fn rescale_gel(&mut self, gain: [f64; 3]) -> Result<(), TactileError> {
+        opencv::core::multiply(
+            &self.reference_gel_rgb,
+            &Scalar::new(gain[0], gain[1], gain[2], 0.0),
+            &mut self.gel_rgb,
+            1.0,
+            -1,
+        )?;
+        imgproc::cvt_color_def(&self.gel_rgb, &mut self.gel_grey, imgproc::COLOR_RGB2GRAY)?;
+        self.gel_grey.convert_to(
+            &mut self.dark_below,
+            CV_8U,
+            self.params.marker_dark_ratio,
+            0.0,
+        )?;
+        self.applied_gain = gain;
         Ok(())
     }
 

@@ -119,6 +119,7 @@ pub fn fit_field(
         }
     }
     let mut best = fit_on(rest_m, displacement_m, &contact.center_m, &samples, params)?;
+    let mut best_samples = samples.clone();
     // Centred on the contact (the load's centroid), cut where the nearer end
     // meets the pad's edge.
     let reach = distance_to_edge_m(&contact.center_m, &along)
@@ -140,9 +141,104 @@ pub fn fit_field(
         {
             fit.load_half_length_m = half;
             best = fit;
+            best_samples.clone_from(&samples);
         }
     }
+    // On the chosen load, markers that fit badly (a dot half under the
+    // imprint's edge, a wrong match, a jitter far out in the tail) are
+    // down-weighted (Huber, robust scale from the median residual).
+    let columns = columns_on(rest_m, &contact.center_m, &best_samples, params);
+    let mut weights = vec![1.0; rest_m.len()];
+    let mut x = solve(&columns, displacement_m, &weights)?;
+    let mut residuals = vec![0.0; rest_m.len()];
+    for _ in 0..ROBUST_PASSES {
+        for ((r, c), u) in residuals.iter_mut().zip(&columns).zip(displacement_m) {
+            *r = residual(c, &x, u);
+        }
+        let mut sorted = residuals.clone();
+        let mid = sorted.len() / 2;
+        let (_, median, _) = sorted.select_nth_unstable_by(mid, f64::total_cmp);
+        // A 2-D residual's median is 1.18 sigma of each component.
+        let limit = HUBER_SIGMAS * (*median / 1.177).max(MIN_RESIDUAL_M);
+        for (w, r) in weights.iter_mut().zip(&residuals) {
+            *w = if *r > limit { limit / r } else { 1.0 };
+        }
+        x = solve(&columns, displacement_m, &weights)?;
+    }
+    best.spread_m = x[0];
+    best.shift_m = Vector2::new(x[1], x[2]);
+    best.twist_m = x[3];
     Some(best)
+}
+
+/// Robust reweighting passes of the final fit.
+const ROBUST_PASSES: usize = 2;
+/// Residuals beyond this many sigmas (per component) are down-weighted.
+const HUBER_SIGMAS: f64 = 2.0;
+/// Smallest residual scale, m (a hundredth of a pixel): a noiseless field.
+const MIN_RESIDUAL_M: f64 = 6.25e-7;
+
+/// The four patterns' displacements at each marker, for a load at `samples`:
+/// spreading, shift along x, shift along y, spiral.
+fn columns_on(
+    rest_m: &[Vector2<f64>],
+    center_m: &Vector2<f64>,
+    samples: &[Vector2<f64>],
+    params: &FieldParams,
+) -> Vec<[Vector2<f64>; 4]> {
+    let cn = params.spread_length_m;
+    let cs = params.shift_length_m;
+    let n = samples.len() as f64;
+    let sum_r2 = samples
+        .iter()
+        .map(|p| (p - center_m).norm_squared())
+        .sum::<f64>()
+        .max(MIN_TWIST_R2_M2);
+    rest_m
+        .iter()
+        .map(|m| {
+            let (mut spread, mut shift, mut twist) = (Vector2::zeros(), 0.0, Vector2::zeros());
+            for p in samples {
+                let d = m - p;
+                let d2 = d.norm_squared();
+                spread += d * (2.0 * cn / (d2 + cn * cn));
+                let g = cs / (d2 + cs * cs).sqrt();
+                shift += g;
+                let r = p - center_m;
+                twist += Vector2::new(r.y, -r.x) * g;
+            }
+            [
+                spread / n,
+                Vector2::new(shift / n, 0.0),
+                Vector2::new(0.0, shift / n),
+                twist / sum_r2,
+            ]
+        })
+        .collect()
+}
+
+/// Weighted least-squares amplitudes of the patterns.
+fn solve(
+    columns: &[[Vector2<f64>; 4]],
+    displacement_m: &[Vector2<f64>],
+    weights: &[f64],
+) -> Option<Vector4<f64>> {
+    let mut ata = Matrix4::<f64>::zeros();
+    let mut atb = Vector4::<f64>::zeros();
+    for ((c, u), w) in columns.iter().zip(displacement_m).zip(weights) {
+        for a in 0..4 {
+            atb[a] += w * c[a].dot(u);
+            for b in 0..4 {
+                ata[(a, b)] += w * c[a].dot(&c[b]);
+            }
+        }
+    }
+    Some(ata.cholesky()?.solve(&atb))
+}
+
+/// How far a marker's displacement lies from the fitted patterns', m.
+fn residual(c: &[Vector2<f64>; 4], x: &Vector4<f64>, u: &Vector2<f64>) -> f64 {
+    (u - (c[0] * x[0] + c[1] * x[1] + c[2] * x[2] + c[3] * x[3])).norm()
 }
 
 /// The least-squares amplitudes of the three patterns of a load at `samples`.

@@ -7,6 +7,7 @@ pub mod estimator;
 pub mod events;
 pub mod field;
 pub mod image;
+mod lighting;
 pub mod markers;
 pub mod pipeline;
 mod regions;

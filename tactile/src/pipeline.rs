@@ -32,6 +32,9 @@ pub struct TactileMeasurement {
     /// In-plane torque about the contact centre, N m, positive counter-clockwise
     /// on screen (0 without contact).
     pub torque_nm: f64,
+    /// Each light's brightness relative to the reference frame's, as tracked
+    /// on the bare gel (red, green, blue).
+    pub lighting_gain: [f64; 3],
 }
 
 /// Frames to tactile measurements, for one sensor's calibration.
@@ -123,6 +126,7 @@ impl TactilePipeline {
         let mut measurement = TactileMeasurement {
             contact,
             markers_tracked: self.tracker.tracked() as u32,
+            lighting_gain: self.segmenter.lighting_gain(),
             ..TactileMeasurement::default()
         };
         self.rest_m.clear();

@@ -9,5 +9,7 @@
 mod accuracy;
 mod estimator;
 mod harness;
+mod lighting;
+mod noise;
 mod tracking;
 mod view;
