@@ -181,6 +181,30 @@ enum TactileCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The conditions' thresholds from a calibration run on the simulated
+    /// cell's perception: quiet episodes (grasp at the clamp exit, hold, slide
+    /// with a light grip, lift into free air), each signal's per-episode peak,
+    /// threshold = quantile x margin, false-trigger rate on held-out episodes.
+    Thresholds {
+        /// Calibration episodes (as many again are held out).
+        #[arg(long, default_value_t = 50)]
+        episodes: usize,
+        /// Seed of the first calibration episode (held out: seed + 1000000 on).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The board (a task file); the reference board by default.
+        #[arg(long)]
+        board: Option<PathBuf>,
+        /// Quantile of the calibration peaks the threshold starts from.
+        #[arg(long, default_value_t = 0.95)]
+        quantile: f64,
+        /// Factor on that quantile.
+        #[arg(long, default_value_t = 1.5)]
+        margin: f64,
+        /// Also write the thresholds (keyed by signal) and the episodes as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -267,6 +291,26 @@ fn main() -> ExitCode {
         Command::Tactile {
             command: TactileCommand::Calibrate { seed, out },
         } => tactile_calibrate(seed, &out),
+        Command::Tactile {
+            command:
+                TactileCommand::Thresholds {
+                    episodes,
+                    seed,
+                    board,
+                    quantile,
+                    margin,
+                    json,
+                },
+        } => tactile_thresholds(
+            board.as_deref(),
+            cablebt_tactile_bench::thresholds::ThresholdOptions {
+                episodes,
+                seed,
+                quantile,
+                margin,
+            },
+            json.as_deref(),
+        ),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -702,5 +746,39 @@ fn tactile_calibrate(seed: u64, out: &Path) -> Result<()> {
         "calibration of the simulated GelSight (seed {seed}): {}",
         out.display()
     );
+    Ok(())
+}
+
+fn tactile_thresholds(
+    board: Option<&Path>,
+    options: cablebt_tactile_bench::thresholds::ThresholdOptions,
+    json: Option<&Path>,
+) -> Result<()> {
+    let task = match board {
+        Some(path) => read_task_file(path)?,
+        None => cablebt_sim::scenario::reference_task(),
+    };
+    let bar = indicatif::ProgressBar::new(2 * options.episodes as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {elapsed} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let report = cablebt_tactile_bench::thresholds::calibrate_thresholds(&task, &options, &|e| {
+        bar.inc(1);
+        if !e.valid {
+            bar.set_message(format!("seed {} did not run through", e.seed));
+        }
+    })
+    .context("the threshold calibration run")?;
+    bar.finish_and_clear();
+    print!("{}", report.table());
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    if !report.all_pass() {
+        bail!("a threshold's false-trigger rate on the held-out episodes is 2 % or more");
+    }
     Ok(())
 }

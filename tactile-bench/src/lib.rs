@@ -7,6 +7,8 @@
 //! calibration rig does with a load cell and a cable-shaped indenter: the bench
 //! knows the load because it applies it. The pipeline still sees only frames.
 
+pub mod thresholds;
+
 use std::sync::Arc;
 
 use nalgebra::Vector2;
