@@ -1,14 +1,15 @@
 //! The threshold calibration run's episode on the simulated cell.
 #![allow(clippy::expect_used)]
 
-use cablebt_tactile_bench::thresholds::{SIGNALS, run_episode};
+use cablebt_tactile_bench::thresholds::{SIGNALS, run_episode_with};
 
 /// One seeded episode runs through its quiet phases; prints each phase's peaks.
 #[test]
 #[ignore = "a simulated episode with perception, about 10 s"]
 fn an_episode_runs_through_its_quiet_phases() {
     let task = cablebt_sim::scenario::reference_task();
-    let result = run_episode(&task, 1).expect("episode");
+    let truth = std::env::var("TRUTH").is_ok();
+    let result = run_episode_with(&task, 1, truth).expect("episode");
     for (name, peaks) in &result.phases {
         let line: Vec<String> = SIGNALS
             .iter()

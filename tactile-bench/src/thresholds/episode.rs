@@ -54,11 +54,26 @@ const OP_TIMEOUT_S: f64 = 3.0;
 /// Runs the calibration episode of `seed` on `board` (the module's script)
 /// and returns its signals' peaks.
 pub fn run_episode(board: &Task, seed: u64) -> Result<EpisodeResult, ThresholdError> {
+    run_episode_with(board, seed, false)
+}
+
+/// [`run_episode`], with the simulator's ground-truth touch (an oracle, to
+/// tell the perception's noise from the world's) when `ground_truth`.
+pub fn run_episode_with(
+    board: &Task,
+    seed: u64,
+    ground_truth: bool,
+) -> Result<EpisodeResult, ThresholdError> {
     let cell = SimCell::new(Scenario::draw(board, seed));
-    let sensor: Arc<dyn TactileSensor> = cell.tactile_sensor();
-    let calibration = calibrate_simulated(seed)?;
-    let touch: Arc<dyn TactileStateSource> = Arc::new(TactileEstimator::new(sensor, &calibration)?);
-    let rig = cell.rig_with_touch(touch);
+    let rig = if ground_truth {
+        cell.rig_with_ground_truth_touch()
+    } else {
+        let sensor: Arc<dyn TactileSensor> = cell.tactile_sensor();
+        let calibration = calibrate_simulated(seed)?;
+        let touch: Arc<dyn TactileStateSource> =
+            Arc::new(TactileEstimator::new(sensor, &calibration)?);
+        cell.rig_with_touch(touch)
+    };
     let mut script = Script::new(&cell, rig, seed);
     let outcome = script.run(&cell);
     let mut result = script.result;

@@ -19,7 +19,7 @@
 
 mod episode;
 
-pub use episode::run_episode;
+pub use episode::{run_episode, run_episode_with};
 mod report;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
