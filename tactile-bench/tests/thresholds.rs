@@ -24,3 +24,37 @@ fn an_episode_runs_through_its_quiet_phases() {
     );
     assert!(result.valid, "{:?}", result.note);
 }
+
+/// The whole calibration run, as `cablebt tactile thresholds` runs it
+/// (`EPISODES`, `SEED`, `JSON` from the environment; 50, 1, none by default).
+#[test]
+#[ignore = "the full calibration run, minutes on every core"]
+fn the_calibration_run() {
+    use cablebt_tactile_bench::thresholds::{ThresholdOptions, calibrate_thresholds};
+    let var = |name: &str, default: u64| {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let options = ThresholdOptions {
+        episodes: var("EPISODES", 50) as usize,
+        seed: var("SEED", 1),
+        ..ThresholdOptions::default()
+    };
+    let task = cablebt_sim::scenario::reference_task();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let report = calibrate_thresholds(&task, &options, &|e| {
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        eprintln!(
+            "episode {n}: seed {} valid {} {:?}",
+            e.seed, e.valid, e.note
+        );
+    })
+    .expect("run");
+    println!("{}", report.table());
+    if let Ok(path) = std::env::var("JSON") {
+        std::fs::write(&path, serde_json::to_string_pretty(&report).expect("json")).expect("write");
+    }
+    assert!(report.all_pass(), "a false-trigger rate is 2 % or more");
+}

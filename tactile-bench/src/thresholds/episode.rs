@@ -37,12 +37,12 @@ const LIGHT_GRIP_N: f64 = 5.0;
 const GRASP_SPEED_M_PER_S: f64 = 0.05;
 /// The grasp point: the first centreline node this far from every fixture's
 /// footprint (the fingers are 20 mm long along the cable), m.
-const FINGER_CLEARANCE_M: f64 = 0.016;
+const FINGER_CLEARANCE_M: f64 = 0.04;
 /// How far the slide goes along the cable, m (the cable leaves the clamp
 /// straight for 2 cm, then bends on at least a 4 cm radius).
-const SLIDE_LENGTH_M: f64 = 0.015;
+const SLIDE_LENGTH_M: f64 = 0.008;
 /// How high the held cable is lifted into free air, m.
-const LIFT_HEIGHT_M: f64 = 0.02;
+const LIFT_HEIGHT_M: f64 = 0.005;
 /// Time a command's transient is left out of a quiet phase, s (the state lags
 /// the world by 92 ms, the grip force settles in tens of ms).
 const SETTLE_S: f64 = 0.4;
