@@ -119,8 +119,11 @@ fn calibration_fit_is_tight_on_its_own_loads() {
         calibration().params.field
     );
     assert!(fit.samples >= 150, "{fit:?}");
+    // Normal: 1.5 N since the normal force comes from the pressed area alone
+    // on widening imprints (0.85 N when the marker spreading was fitted in
+    // too, at 6 times the frame-to-frame noise: tactile README, Calibration).
     assert!(
-        fit.normal_rms_n < 1.0 && fit.shear_rms_n < 0.5 && fit.torque_rms_nm < 0.005,
+        fit.normal_rms_n < 1.5 && fit.shear_rms_n < 0.5 && fit.torque_rms_nm < 0.005,
         "{fit:?}"
     );
 }
