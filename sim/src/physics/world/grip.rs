@@ -42,12 +42,22 @@ impl World {
     /// to the clamp) takes one more share, `F / (n + 1)` (all of `F` when no
     /// node is pinched), so that neither its normal force nor its friction
     /// grows beyond what the gripper presses with.
+    ///
+    /// A grasp still closing (no grip force yet) presses at most with the
+    /// force it was commanded (the WSG-50 closes until that force is
+    /// reached): a cable on the inner faces' edges that the part detection
+    /// does not count (it bends out past the tips, or is clamped) is pushed
+    /// with at most that.
     pub(super) fn squeeze_budget(&self, h: f64) -> Option<f64> {
-        if !self.gripper.pinching() {
+        let force_n = if self.gripper.pinching() {
+            self.gripper.actual_force_n()
+        } else if let crate::physics::gripper::Motion::Grasp { force_n, .. } = self.gripper.motion {
+            force_n * (1.0 + self.gripper.force_error)
+        } else {
             return None;
-        }
+        };
         let shares = self.grip.members.len() as f64 + 1.0;
-        Some(self.gripper.actual_force_n() * h * h / shares)
+        Some(force_n * h * h / shares)
     }
 
     /// Updates which nodes the fingers pinch; returns whether that changed.
