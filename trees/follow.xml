@@ -17,8 +17,6 @@
       <GripperMoveTo name="open" width_m="{open_width_m}"/>
       <MoveToPose name="above the grasp" target="{grasp_above}" speed_m_per_s="0.08"/>
       <MoveToPose name="down to the grasp" target="{grasp}" speed_m_per_s="0.02"/>
-      <CloseUntilGripForce name="first grip" force_n="{grip_force_n}"/>
-      <MoveLine name="lift the cable" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.01"/>
       <SubTree ID="follow_to" name="follow the cable out" target="{target}" _autoremap="true"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
@@ -99,7 +97,7 @@
       <input_port name="grasp_offset_m" type="double" default="0.04">Grasp point&apos;s distance from the fixture centre along its +x, m.</input_port>
       <input_port name="grasp_height_m" type="double" default="0.001">TCP height at the grasp, m.</input_port>
       <input_port name="approach_height_m" type="double" default="0.05">TCP height above the grasp point before descending, m.</input_port>
-      <input_port name="follow_height_m" type="double" default="0.02">TCP height at the end of the follow, m.</input_port>
+      <input_port name="follow_height_m" type="double" default="0.001">TCP height at the end of the follow, m.</input_port>
       <input_port name="follow_distance_m" type="double" default="0.08">How far to follow toward the next fixture, m.</input_port>
       <output_port name="grasp_above" type="Pose3">TCP pose above the grasp point.</output_port>
       <output_port name="grasp" type="Pose3">TCP pose at the grasp point.</output_port>
@@ -142,11 +140,10 @@
       <input_port name="next_fixture" type="Pose2D">The next fixture's pose in B.</input_port>
       <input_port name="start_pose" type="Pose3">TCP pose where the previous primitive ended, in B.</input_port>
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
-      <input_port name="lift_m" type="double" default="0.02">How far to lift the cable off the board after the first grip, m.</input_port>
       <input_port name="open_width_m" type="double" default="0.016">Finger opening to grasp or re-acquire the cable, m.</input_port>
       <input_port name="grip_force_n" type="double" default="1.5">Tactile grip force that ends closing, N.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
-      <input_port name="slide_width_m" type="double" default="0.0044">Widest opening while sliding (the cable stays between the fingers), m.</input_port>
+      <input_port name="slide_width_m" type="double" default="0.005">Widest opening while sliding (the cable stays between the fingers), m.</input_port>
       <input_port name="tension_n" type="double" default="1.0">Tension that ends a pull, N.</input_port>
       <input_port name="pull_max_m" type="double" default="0.01">Longest pull a cycle, m.</input_port>
       <input_port name="pull_speed_m_per_s" type="double" default="0.005">Pull speed, m/s.</input_port>
@@ -162,7 +159,7 @@
       <input_port name="open_width_m" type="double" default="0.016">Finger opening to grasp or re-acquire the cable, m.</input_port>
       <input_port name="grip_force_n" type="double" default="1.5">Tactile grip force that ends closing, N.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
-      <input_port name="slide_width_m" type="double" default="0.0044">Widest opening while sliding (the cable stays between the fingers), m.</input_port>
+      <input_port name="slide_width_m" type="double" default="0.005">Widest opening while sliding (the cable stays between the fingers), m.</input_port>
       <input_port name="tension_n" type="double" default="1.0">Tension that ends a pull, N.</input_port>
       <input_port name="pull_max_m" type="double" default="0.01">Longest pull a cycle, m.</input_port>
       <input_port name="pull_speed_m_per_s" type="double" default="0.005">Pull speed, m/s.</input_port>

@@ -297,7 +297,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "follow_height_m",
-                "0.02",
+                "0.001",
                 "TCP height at the end of the follow, m.",
             ),
             f(
