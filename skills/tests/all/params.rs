@@ -61,7 +61,7 @@ fn a_parameter_overrides_the_default_in_the_assembled_tree() {
     assert_eq!(port(&plain, "route[0] follow start", "grip_force_n"), None);
     let params = TreeParams::parse(
         "test.toml",
-        "[follow]\ngrip_force_n = 2.5\nmax_cycles = 7\n[pivot]\ndescend_m = 1\n",
+        "[follow]\ngrip_force_n = 2.5\nmax_regrasps = 7\n[pivot]\ndescend_m = 1\n",
     )
     .unwrap();
     let lib = lib.with_params(&params, ParamSet::Tactile).unwrap();
@@ -71,7 +71,7 @@ fn a_parameter_overrides_the_default_in_the_assembled_tree() {
         Some("2.5".to_string())
     );
     assert_eq!(
-        port(&def, "route[0] follow start", "max_cycles"),
+        port(&def, "route[0] follow start", "max_regrasps"),
         Some("7".to_string())
     );
     // An integer for a double port is taken as the number.
@@ -142,8 +142,8 @@ fn a_value_of_the_wrong_type_is_refused_by_name() {
             "expected a number",
         ),
         (
-            "[follow]\nmax_cycles = 2.5\n",
-            "params.follow.max_cycles",
+            "[follow]\nmax_regrasps = 2.5\n",
+            "params.follow.max_regrasps",
             "expected an integer",
         ),
         (
