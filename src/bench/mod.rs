@@ -167,7 +167,24 @@ where
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(spec) = specs.get(i) else { break };
-                    if tx.send((i, trial(spec))).is_err() {
+                    let started = std::time::Instant::now();
+                    // A trial that panics (a simulator fault) is recorded as a
+                    // failure with its message; the sweep goes on.
+                    let record =
+                        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| trial(spec)))
+                            .unwrap_or_else(|panic| {
+                                let message = panic
+                                    .downcast_ref::<&str>()
+                                    .map(|s| s.to_string())
+                                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                                    .unwrap_or_else(|| "unknown panic".to_string());
+                                trial::errored(
+                                    spec,
+                                    format!("the trial panicked: {message}"),
+                                    started,
+                                )
+                            });
+                    if tx.send((i, record)).is_err() {
                         break;
                     }
                 }

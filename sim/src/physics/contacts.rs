@@ -345,6 +345,13 @@ impl Detector {
             }
             let shell = plug.shell_in_board();
             let m = margin_m + (plug.vel.norm() + plug.omega.norm() * 0.04) * dt;
+            if !m.is_finite() {
+                // A plug whose state is no longer a number has nothing to
+                // collide with; the step goes on (the referee then finds it
+                // outside every fixture) rather than aborting the process.
+                tracing::warn!("plug state is not finite; its contacts are skipped");
+                return;
+            }
             for (part, (centre, half)) in plug_boxes().into_iter().enumerate() {
                 let box_pose = shell * nalgebra::Translation3::from(centre);
                 let cuboid = Cuboid::new(half);
