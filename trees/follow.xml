@@ -95,10 +95,11 @@
       <input_port name="fixture" type="Pose2D">The fixture the cable leaves, in B.</input_port>
       <input_port name="next_fixture" type="Pose2D">The next fixture on the route, in B.</input_port>
       <input_port name="grasp_offset_m" type="double" default="0.04">Grasp point&apos;s distance from the fixture centre along its +x, m.</input_port>
-      <input_port name="grasp_height_m" type="double" default="0.001">TCP height at the grasp, m.</input_port>
+      <input_port name="grasp_height_m" type="double" default="0.0003">TCP height at the grasp, m.</input_port>
       <input_port name="approach_height_m" type="double" default="0.05">TCP height above the grasp point before descending, m.</input_port>
-      <input_port name="follow_height_m" type="double" default="0.001">TCP height at the end of the follow, m.</input_port>
-      <input_port name="follow_distance_m" type="double" default="0.08">How far to follow toward the next fixture, m.</input_port>
+      <input_port name="follow_height_m" type="double" default="0.0003">TCP height at the end of the follow, m.</input_port>
+      <input_port name="follow_distance_m" type="double" default="0.5">Longest follow toward the next fixture, m.</input_port>
+      <input_port name="standoff_m" type="double" default="0.05">How far short of the next fixture&apos;s centre the follow ends (its hand-off), m.</input_port>
       <output_port name="grasp_above" type="Pose3">TCP pose above the grasp point.</output_port>
       <output_port name="grasp" type="Pose3">TCP pose at the grasp point.</output_port>
       <output_port name="target" type="Pose3">TCP pose where the follow ends.</output_port>

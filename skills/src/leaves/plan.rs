@@ -66,12 +66,13 @@ fn plan_follow(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let above_z: f64 = ctx.input("approach_height_m")?;
     let follow_z: f64 = ctx.input("follow_height_m")?;
     let distance: f64 = ctx.input("follow_distance_m")?;
+    let standoff: f64 = ctx.input("standoff_m")?;
     let along = planar(fixture.yaw);
     let grasp = xy(&fixture) + along * offset;
     let to_next = xy(&next) - grasp;
     let dir = unit_or(to_next, along);
     // Stop short of the next fixture so its own primitive has room to start.
-    let reach = distance.min((to_next.norm() - 0.03).max(0.0));
+    let reach = distance.min((to_next.norm() - standoff).max(0.0));
     let target = grasp + dir * reach;
     ctx.output(
         "grasp_above",
@@ -289,7 +290,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "0.04",
                 "Grasp point's distance from the fixture centre along its +x, m.",
             ),
-            f("grasp_height_m", "0.001", "TCP height at the grasp, m."),
+            f("grasp_height_m", "0.0003", "TCP height at the grasp, m."),
             f(
                 "approach_height_m",
                 "0.05",
@@ -297,13 +298,18 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "follow_height_m",
-                "0.001",
+                "0.0003",
                 "TCP height at the end of the follow, m.",
             ),
             f(
                 "follow_distance_m",
-                "0.08",
-                "How far to follow toward the next fixture, m.",
+                "0.5",
+                "Longest follow toward the next fixture, m.",
+            ),
+            f(
+                "standoff_m",
+                "0.05",
+                "How far short of the next fixture's centre the follow ends (its hand-off), m.",
             ),
             PortSpec::output("grasp_above", Pose3, "TCP pose above the grasp point."),
             PortSpec::output("grasp", Pose3, "TCP pose at the grasp point."),

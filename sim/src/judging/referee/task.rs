@@ -210,11 +210,25 @@ impl Referee {
 
 /// When the cable last left the fingers without the fingers opening (a slip
 /// or drop rather than a release), s.
+///
+/// The fingers count as opened when their width grows by 0.1 mm within
+/// [`OPENING_WINDOW_S`] of the last held snapshot: the grasp ends the moment
+/// they start to move apart, and the 20 Hz history may catch that instant
+/// before the width has grown.
 pub(super) fn lost_grasp(history: &[&WorldSnapshot]) -> Option<f64> {
-    history.windows(2).rev().find_map(|w| {
-        let slipped = w[0].grasped_arc_length_m.is_some()
-            && w[1].grasped_arc_length_m.is_none()
-            && w[1].gripper_width_m <= w[0].gripper_width_m + 1e-4;
-        slipped.then_some(w[1].time_s)
+    (1..history.len()).rev().find_map(|i| {
+        let (held, after) = (history[i - 1], history[i]);
+        if held.grasped_arc_length_m.is_none() || after.grasped_arc_length_m.is_some() {
+            return None;
+        }
+        let opened = history[i..]
+            .iter()
+            .take_while(|s| s.time_s <= held.time_s + OPENING_WINDOW_S)
+            .any(|s| s.gripper_width_m > held.gripper_width_m + 1e-4);
+        (!opened).then_some(after.time_s)
     })
 }
+
+/// How soon after a grasp ends the fingers must have opened for it to count as
+/// a release rather than a slip, s.
+pub(super) const OPENING_WINDOW_S: f64 = 0.25;
