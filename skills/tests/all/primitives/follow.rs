@@ -18,7 +18,8 @@ use crate::harness::{
 
 use ArmCall::{Stop, StreamPose};
 
-/// The shipped follow from a START at (0.10, 0.20) toward (0.30, 0.20), the
+/// The shipped follow from a START at (0.10, 0.20) toward (0.27, 0.20) (it ends
+/// 5 cm short, 8 cm past the grasp), the
 /// mock arm at home, gripper open, the cable from the clamp.
 fn follow(mock: &MockRig, cable: &Cable, extra: &[(&str, &str)]) -> (Tree, TreeDef) {
     mock.gripper.set_part(Some(0.004));
@@ -28,7 +29,7 @@ fn follow(mock: &MockRig, cable: &Cable, extra: &[(&str, &str)]) -> (Tree, TreeD
     let mut ports = vec![
         ("fixture", "0.10;0.20;0"),
         ("prev_fixture", "0.10;0.20;0"),
-        ("next_fixture", "0.30;0.20;0"),
+        ("next_fixture", "0.27;0.20;0"),
         ("start_pose", home.as_str()),
         ("end_pose", "{end}"),
     ];
@@ -130,7 +131,7 @@ fn follow_grips_pulls_until_taut_loosens_and_slides_to_the_target() {
         panic!("no end pose handed off")
     };
     assert!(
-        (end.translation.vector - Vector3::new(0.22, 0.20, 0.001)).norm() < 0.001,
+        (end.translation.vector - Vector3::new(0.22, 0.20, 0.0003)).norm() < 0.001,
         "{end}"
     );
     assert_eq!(
