@@ -221,10 +221,12 @@ pub(super) fn lost_grasp(history: &[&WorldSnapshot]) -> Option<f64> {
         if held.grasped_arc_length_m.is_none() || after.grasped_arc_length_m.is_some() {
             return None;
         }
+        // The first snapshot without the grasp, and any others within the window.
         let opened = history[i..]
             .iter()
-            .take_while(|s| s.time_s <= held.time_s + OPENING_WINDOW_S)
-            .any(|s| s.gripper_width_m > held.gripper_width_m + 1e-4);
+            .enumerate()
+            .take_while(|(k, s)| *k == 0 || s.time_s <= held.time_s + OPENING_WINDOW_S)
+            .any(|(_, s)| s.gripper_width_m > held.gripper_width_m + 1e-4);
         (!opened).then_some(after.time_s)
     })
 }

@@ -384,6 +384,35 @@ fn an_operation_judged_while_the_cable_is_still_held_is_not_yet_a_success() {
     assert!(v.success && v.not_judged.is_none(), "{v:?}");
 }
 
+/// At 20 Hz the history may catch the instant the fingers start to open, the
+/// grasp already gone but the width not yet grown: a width that grows within
+/// the opening window makes it a release; one that never grows, a slip.
+#[test]
+fn a_grasp_that_ends_as_the_fingers_open_is_a_release_not_a_slip() {
+    let f = setup();
+    let goal = OperationGoal::Follow { arc_length_m: 0.10 };
+    let before = grasped(&f, Some(0.20), 0.0);
+    let mut history: Vec<WorldSnapshot> = (1..=10)
+        .map(|k| grasped(&f, Some(0.20 + 0.01 * f64::from(k)), 0.05 * f64::from(k)))
+        .collect();
+    let held_width = history[9].gripper_width_m;
+    let mut opening = grasped(&f, None, 0.55);
+    opening.gripper_width_m = held_width;
+    history.push(opening.clone());
+    let mut wider = released(&f, 0.60);
+    wider.gripper_width_m = held_width + 0.001;
+    let mut opened = history.clone();
+    opened.push(wider);
+    let v = f.referee.judge_operation(&goal, &before, &opened).unwrap();
+    assert!(v.success, "opened within the window: {v:?}");
+    // The same, but the fingers never open: the cable slipped out.
+    let mut late = released(&f, 2.0);
+    late.gripper_width_m = held_width;
+    history.push(late);
+    let v = f.referee.judge_operation(&goal, &before, &history).unwrap();
+    assert_eq!(mode(&v), Some(FailureMode::MotionError), "{v:?}");
+}
+
 #[test]
 fn follow_that_stalls_is_stuck_and_one_that_drops_the_cable_is_motion_error() {
     let f = setup();
