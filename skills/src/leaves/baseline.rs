@@ -15,6 +15,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::error::LeafError;
 use crate::geometry::{left_normal, planar, tool_down, tool_down_pose, unit_or};
+use crate::leaves::plan::{Plan, Planner, at, heading, xy};
 use crate::leaves::{Leaf, LeafCtx};
 use crate::library::{NodeLibrary, NodeSpec};
 use crate::ports::{PortSpec, PortType};
@@ -86,34 +87,6 @@ impl Leaf for GripperGrasp {
             tracing::warn!(node = ctx.node_id, error = %e, "gripper stop failed");
         }
     }
-}
-
-type Plan = fn(&mut LeafCtx<'_>) -> Result<(), LeafError>;
-
-/// A planner: computes once from its ports and succeeds.
-struct Planner {
-    plan: Plan,
-}
-
-impl Leaf for Planner {
-    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
-        (self.plan)(ctx)?;
-        Ok(NodeStatus::Success)
-    }
-
-    fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
-}
-
-fn xy(p: &Pose2D) -> Vector2<f64> {
-    Vector2::new(p.x, p.y)
-}
-
-fn at(p: Vector2<f64>, z: f64) -> Vector3<f64> {
-    Vector3::new(p.x, p.y, z)
-}
-
-fn heading(v: Vector2<f64>) -> f64 {
-    v.y.atan2(v.x)
 }
 
 fn start_exit(fixture: &Pose2D) -> Vector2<f64> {

@@ -18,11 +18,11 @@ use crate::library::{NodeLibrary, NodeSpec};
 use crate::ports::{PortSpec, PortType};
 use crate::{NodeCategory, NodeStatus};
 
-type Plan = fn(&mut LeafCtx<'_>) -> Result<(), LeafError>;
+pub(crate) type Plan = fn(&mut LeafCtx<'_>) -> Result<(), LeafError>;
 
 /// A leaf that computes once and succeeds.
 pub struct Planner {
-    plan: Plan,
+    pub(crate) plan: Plan,
 }
 
 impl Leaf for Planner {
@@ -34,15 +34,15 @@ impl Leaf for Planner {
     fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
 }
 
-fn xy(p: &Pose2D) -> Vector2<f64> {
+pub(crate) fn xy(p: &Pose2D) -> Vector2<f64> {
     Vector2::new(p.x, p.y)
 }
 
-fn at(p: Vector2<f64>, z: f64) -> Vector3<f64> {
+pub(crate) fn at(p: Vector2<f64>, z: f64) -> Vector3<f64> {
     Vector3::new(p.x, p.y, z)
 }
 
-fn heading(v: Vector2<f64>) -> f64 {
+pub(crate) fn heading(v: Vector2<f64>) -> f64 {
     v.y.atan2(v.x)
 }
 
