@@ -414,28 +414,40 @@ pub(crate) fn plug_violations(
     violations
 }
 
-fn draw_layout(fixtures: &[PlacedFixture], rng: &mut Pcg64) -> Vec<Point3<f64>> {
-    let (exit, heading0) = clamp_exit_in_board(fixtures);
-    let start = Point2::new(exit.x, exit.y);
-    let mut best: Option<(Vec<Point2<f64>>, usize)> = None;
+/// Grows candidate layouts from fresh wanders until one has no violation, at
+/// most [`MAX_LAYOUT_ATTEMPTS`], and returns the one with the fewest (warning
+/// with `warning` when even that one has some).
+pub(crate) fn best_of_drawn<T>(
+    rng: &mut Pcg64,
+    mut grow: impl FnMut(&Wander) -> (Vec<T>, usize),
+    warning: &str,
+) -> Vec<T> {
+    let mut best: Option<(Vec<T>, usize)> = None;
     for _ in 0..MAX_LAYOUT_ATTEMPTS {
         let wander = Wander::draw(rng);
-        let (nodes, violations) = grow_layout(fixtures, start, heading0, &wander);
-        let better = best.as_ref().is_none_or(|(_, v)| violations < *v);
-        if better {
+        let (nodes, violations) = grow(&wander);
+        if best.as_ref().is_none_or(|(_, v)| violations < *v) {
             best = Some((nodes, violations));
         }
         if violations == 0 {
             break;
         }
     }
-    let (nodes, violations) = best.unwrap_or_default();
+    let (nodes, violations) = best.unwrap_or((Vec::new(), 0));
     if violations > 0 {
-        tracing::warn!(
-            violations,
-            "no clean starting layout found; using the best drawn"
-        );
+        tracing::warn!(violations, "{warning}");
     }
+    nodes
+}
+
+fn draw_layout(fixtures: &[PlacedFixture], rng: &mut Pcg64) -> Vec<Point3<f64>> {
+    let (exit, heading0) = clamp_exit_in_board(fixtures);
+    let start = Point2::new(exit.x, exit.y);
+    let nodes = best_of_drawn(
+        rng,
+        |wander| grow_layout(fixtures, start, heading0, wander),
+        "no clean starting layout found; using the best drawn",
+    );
     let z = spec::cable::DIAMETER_M / 2.0;
     nodes
         .into_iter()

@@ -18,7 +18,7 @@
 //! smooth curve grown like the ordinary starting layout (the same wander and
 //! steering, avoiding edges, fixtures and its own earlier part, the plug's
 //! footprint included), drawn from the trial's layout stream, best of
-//! [`MAX_LAYOUT_ATTEMPTS`] when none is clean. Nodes stay exactly one segment
+//! [`MAX_LAYOUT_ATTEMPTS`](crate::scenario::MAX_LAYOUT_ATTEMPTS) when none is clean. Nodes stay exactly one segment
 //! length apart in 3-D.
 //!
 //! # The grasp
@@ -38,7 +38,7 @@ use cablebt_core::{Task, spec};
 
 use crate::physics::world::World;
 use crate::scenario::{
-    MAX_LAYOUT_ATTEMPTS, MIN_BEND_RADIUS_M, SELF_CLEARANCE_M, STRAIGHT_LEAD_M, Stream, Wander,
+    MIN_BEND_RADIUS_M, SELF_CLEARANCE_M, STRAIGHT_LEAD_M, Stream, Wander, best_of_drawn,
     cable_segment_count, cable_segment_length_m, clamp_exit_in_board, clearance, plug_violations,
     stream,
 };
@@ -241,25 +241,11 @@ fn way_to_grasp(scenario: &Scenario, held: &HeldStart) -> Result<Prefix, StartEr
 /// The prefix, then straight through the fingers, the drop to the board and a
 /// random smooth curve on it: the best of the drawn candidates.
 fn rest_of_layout(scenario: &Scenario, prefix: Prefix, rng: &mut Pcg64) -> Vec<Point3<f64>> {
-    let mut best: Option<(Vec<Point3<f64>>, usize)> = None;
-    for _ in 0..MAX_LAYOUT_ATTEMPTS {
-        let wander = Wander::draw(rng);
-        let (nodes, violations) = grow_rest(scenario, &prefix, &wander);
-        if best.as_ref().is_none_or(|(_, v)| violations < *v) {
-            best = Some((nodes, violations));
-        }
-        if violations == 0 {
-            break;
-        }
-    }
-    let (nodes, violations) = best.unwrap_or_default();
-    if violations > 0 {
-        tracing::warn!(
-            violations,
-            "held start: no clean layout beyond the grasp found; using the best drawn"
-        );
-    }
-    nodes
+    best_of_drawn(
+        rng,
+        |wander| grow_rest(scenario, &prefix, wander),
+        "held start: no clean layout beyond the grasp found; using the best drawn",
+    )
 }
 
 fn grow_rest(scenario: &Scenario, prefix: &Prefix, wander: &Wander) -> (Vec<Point3<f64>>, usize) {
