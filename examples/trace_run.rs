@@ -4,6 +4,11 @@
 //! (cable, fixtures, TCP path) to `/tmp/trace.png`.
 //!
 //! `cargo run --release --example trace_run -- examples/task.json 1 0.25 [gt]`
+//!
+//! With a Table I row (`follow`, `pivot`, `slot` or `insert`) in place of the
+//! task file, it runs that row's bench trial of the seed instead: the trial's
+//! board, its held start and only its route entry, as `cablebt bench
+//! primitives` does.
 
 use std::time::Duration;
 
@@ -22,8 +27,24 @@ fn main() -> anyhow::Result<()> {
     } else {
         TouchSource::Perception
     };
-    let task = cablebt_core::taskfile::read_task_file(std::path::Path::new(task_path))?;
-    let simulated = SimulatedCell::new(&task, seed, touch)?;
+    let (task, simulated, assembly) = if cablebt::bench::primitives::ROWS.contains(&task_path) {
+        let setup = cablebt::bench::primitives::setup(task_path, seed)?;
+        let scenario = match &setup.held_start {
+            None => cablebt_sim::Scenario::draw(&setup.board, seed),
+            Some(held) => cablebt_sim::Scenario::draw_held(&setup.board, seed, held)?,
+        };
+        let assembly = cablebt_skills::AssemblyOptions {
+            first_entry: setup.entry,
+            entries: Some(1),
+            ..cablebt_skills::AssemblyOptions::default()
+        };
+        let simulated = SimulatedCell::from_scenario(scenario, touch)?;
+        (setup.board, simulated, assembly)
+    } else {
+        let task = cablebt_core::taskfile::read_task_file(std::path::Path::new(task_path))?;
+        let simulated = SimulatedCell::new(&task, seed, touch)?;
+        (task, simulated, cablebt_skills::AssemblyOptions::default())
+    };
     let rig = cablebt_hw::limits::limit_rig(simulated.rig.clone());
     let control = cablebt::ControlConfig {
         rate_hz: 250.0,
@@ -31,7 +52,7 @@ fn main() -> anyhow::Result<()> {
         max_duration_s: 300.0,
     };
     let cell = Cell::new(rig.clone(), SkillSet::standard()?, control);
-    let execution = cell.start(&task)?;
+    let execution = cell.start_with(&task, &assembly)?;
     let mut next = 0;
     let mut running: Vec<String> = Vec::new();
     let mut last_print = -1.0;
