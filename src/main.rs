@@ -227,6 +227,9 @@ struct SweepArgs {
     /// Aborts a trial still going after this much simulated time, s.
     #[arg(long, default_value_t = 300.0)]
     max_sim_s: f64,
+    /// The trees' parameter file (TOML); the shipped trees/params.toml by default.
+    #[arg(long)]
+    params: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -852,6 +855,11 @@ fn bench_run(sweep: &SweepArgs) -> Result<cablebt::bench::BenchRun> {
         run.threads = threads;
     }
     run.control.max_duration_s = sweep.max_sim_s;
+    if let Some(params) = &sweep.params {
+        // Refused once here, naming the key, rather than in every trial.
+        SkillSet::choose(!sweep.no_tactile, Some(params))?;
+        run.params = Some(params.clone());
+    }
     Ok(run)
 }
 

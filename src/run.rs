@@ -5,6 +5,7 @@
 //! motion), and the referee judges that state with the history the simulator
 //! recorded during the run.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use cablebt_core::Task;
@@ -58,6 +59,8 @@ pub struct SimTrial {
     /// The cable already held in the fingers at the start (a per-primitive
     /// trial), or `None` for the drawn starting layout.
     pub held_start: Option<HeldStart>,
+    /// The trees' parameter file, or `None` for the shipped `trees/params.toml`.
+    pub params: Option<PathBuf>,
 }
 
 impl SimTrial {
@@ -69,6 +72,7 @@ impl SimTrial {
             trees: TreeSet::Tactile,
             assembly: AssemblyOptions::default(),
             held_start: None,
+            params: None,
         }
     }
 }
@@ -123,10 +127,7 @@ pub fn run_trial_on_sim(
     trial: &SimTrial,
     on_event: impl FnMut(&Event),
 ) -> Result<SimRunOutcome, ApiError> {
-    let skills = match trial.trees {
-        TreeSet::Tactile => SkillSet::standard()?,
-        TreeSet::Baseline => SkillSet::baseline()?,
-    };
+    let skills = SkillSet::choose(trial.trees == TreeSet::Tactile, trial.params.as_deref())?;
     run_trial_with(task, trial, skills, on_event)
 }
 

@@ -238,6 +238,9 @@ pub struct Report {
     pub trials_per_row: usize,
     /// Whether tactile sensing was used.
     pub tactile: bool,
+    /// The trees' parameter file, when not the shipped one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<String>,
     /// The shards whose trials this report holds (every one, once merged).
     pub shards: Vec<usize>,
     /// How many shards the sweep was split into.
@@ -261,6 +264,8 @@ pub struct ReportHeader {
     pub tactile: bool,
     /// This process's shard.
     pub shard: Shard,
+    /// The trees' parameter file, when not the shipped one.
+    pub params: Option<String>,
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
@@ -323,6 +328,7 @@ impl Report {
             seed: header.seed,
             trials_per_row: header.trials_per_row,
             tactile: header.tactile,
+            params: header.params,
             shards: vec![header.shard.index],
             shard_count: header.shard.count,
             wall_time_s,
@@ -344,6 +350,7 @@ impl Report {
                 && r.seed == merged.seed
                 && r.trials_per_row == merged.trials_per_row
                 && r.tactile == merged.tactile
+                && r.params == merged.params
                 && r.shard_count == merged.shard_count;
             if !same {
                 return Err(BenchError::Mismatch {
@@ -491,6 +498,7 @@ mod tests {
             trials_per_row: 5,
             tactile: true,
             shard,
+            params: None,
         }
     }
 

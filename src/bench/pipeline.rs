@@ -58,6 +58,7 @@ pub fn run_trial(run: &BenchRun, board: &Board, spec: &TrialSpec) -> TrialRecord
     let started = Instant::now();
     let mut trial = SimTrial::of(run.options(board.task.clone(), spec.seed));
     trial.trees = run.trees();
+    trial.params = run.params.clone();
     let outcome = match run_trial_on_sim(&board.task, &trial, |_| {}) {
         Ok(o) => o,
         Err(e) => return errored(spec, e.to_string(), started),

@@ -274,6 +274,7 @@ pub fn run_trial(run: &BenchRun, spec: &TrialSpec) -> TrialRecord {
             ..AssemblyOptions::default()
         },
         held_start: setup.held_start.clone(),
+        params: run.params.clone(),
     };
     let outcome = match run_trial_on_sim(&setup.board, &trial, |_| {}) {
         Ok(o) => o,

@@ -1,6 +1,7 @@
 //! What every benchmark trial shares: how a sweep is run (seed, trials, tactile
 //! or not, shard, threads, control loop) and the record of one simulated trial.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use cablebt_core::Task;
@@ -12,7 +13,7 @@ use crate::run::{SimRunOptions, SimRunOutcome, TreeSet};
 use crate::simulation::TouchSource;
 
 /// How a benchmark sweep runs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BenchRun {
     /// The sweep's base seed: trial `i` of every row has seed `seed + i`.
     pub seed: u64,
@@ -28,6 +29,8 @@ pub struct BenchRun {
     /// The control loop of every trial (never real time; its
     /// `max_duration_s` bounds a trial's simulated time).
     pub control: ControlConfig,
+    /// The trees' parameter file, or `None` for the shipped `trees/params.toml`.
+    pub params: Option<PathBuf>,
 }
 
 impl BenchRun {
@@ -45,6 +48,7 @@ impl BenchRun {
                 realtime: false,
                 max_duration_s: 300.0,
             },
+            params: None,
         }
     }
 
@@ -82,6 +86,11 @@ impl BenchRun {
         }
     }
 
+    /// The parameter file as the report names it.
+    pub(crate) fn params_name(&self) -> Option<String> {
+        self.params.as_ref().map(|p| p.display().to_string())
+    }
+
     pub(crate) fn options(&self, board: Task, seed: u64) -> SimRunOptions {
         SimRunOptions {
             board,
@@ -106,6 +115,7 @@ impl BenchRun {
                 trials_per_row: self.trials,
                 tactile: self.tactile,
                 shard: self.shard,
+                params: self.params_name(),
             },
             records,
             started.elapsed().as_secs_f64(),
