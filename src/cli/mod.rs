@@ -1,0 +1,7 @@
+//! The `cablebt` binary's commands, a module each.
+
+pub(crate) mod args;
+pub(crate) mod bench;
+pub(crate) mod run;
+pub(crate) mod tactile;
+pub(crate) mod tasks;
