@@ -17,6 +17,9 @@ use crate::execution::ExecutionSnapshot;
 /// The domain task of a wire task. Refuses fixtures without a pose, listing
 /// them with every other validation failure of the task.
 pub fn task_from_proto(task: &v1::Task) -> Result<Task, Vec<ValidationError>> {
+    if let Some(too_long) = cablebt_core::validate::route_length_problem(task.route.len()) {
+        return Err(vec![too_long]);
+    }
     let mut missing_pose = Vec::new();
     let route = task
         .route
@@ -67,7 +70,7 @@ pub fn task_from_proto(task: &v1::Task) -> Result<Task, Vec<ValidationError>> {
                 .any(|i| e.field.starts_with(&format!("route[{i}].pose.")))
         }));
     }
-    Err(errors)
+    Err(cablebt_core::cap_problems(errors))
 }
 
 /// The wire task of a domain task.

@@ -34,6 +34,16 @@ pub enum ApiError {
         /// The field, e.g. `execution_id`.
         field: &'static str,
     },
+    /// A request field is longer than its limit.
+    #[error("{field} is {len} bytes long; at most {max} are allowed")]
+    TooLong {
+        /// The field, e.g. `execution_id`.
+        field: &'static str,
+        /// Its length, bytes.
+        len: usize,
+        /// The limit, bytes.
+        max: usize,
+    },
     /// Another execution holds the cell.
     #[error("execution {running} is {state} on this cell; one execution at a time")]
     CellBusy {
@@ -100,7 +110,8 @@ impl ApiError {
         match self {
             ApiError::InvalidTask { .. }
             | ApiError::Assembly(_)
-            | ApiError::MissingField { .. } => ErrorKind::InvalidArgument,
+            | ApiError::MissingField { .. }
+            | ApiError::TooLong { .. } => ErrorKind::InvalidArgument,
             ApiError::CellBusy { .. } | ApiError::AlreadyFinished { .. } => {
                 ErrorKind::FailedPrecondition
             }

@@ -42,4 +42,4 @@ pub mod tick_cost;
 
 pub use config::{Backend, ControlConfig, ServerConfig};
 pub use error::{ApiError, ErrorKind};
-pub use service::status_of;
+pub use service::{MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES, status_of};

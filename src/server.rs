@@ -117,7 +117,11 @@ async fn serve_cell(
         .add_service(health_service)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
-        .add_service(SkillServerServer::new(SkillService::new(cell.clone())))
+        .add_service(
+            SkillServerServer::new(SkillService::new(cell.clone()))
+                .max_decoding_message_size(crate::service::MAX_REQUEST_BYTES)
+                .max_encoding_message_size(crate::service::MAX_RESPONSE_BYTES),
+        )
         .serve_with_incoming_shutdown(TcpListenerStream::new(listener), stop)
         .await?;
     let cell_at_end = cell.clone();

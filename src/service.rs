@@ -18,6 +18,41 @@ use crate::execution::{Cell, Execution};
 /// control loop does not).
 const WATCH_BUFFER: usize = 256;
 
+/// The largest request this service decodes, bytes: a task of the longest
+/// route (`cablebt_core::MAX_ROUTE_FIXTURES`) is a few kilobytes.
+pub const MAX_REQUEST_BYTES: usize = 1 << 20;
+/// The largest response this service sends, bytes (a tree's XML for the longest
+/// route is well under a megabyte).
+pub const MAX_RESPONSE_BYTES: usize = 16 << 20;
+
+/// An execution id from a request: present and within the id limit.
+fn execution_id(id: &str) -> Result<&str, Status> {
+    if id.is_empty() {
+        return Err(status_of(&ApiError::MissingField {
+            field: "execution_id",
+        }));
+    }
+    if id.len() > cablebt_core::MAX_ID_BYTES {
+        return Err(status_of(&ApiError::TooLong {
+            field: "execution_id",
+            len: id.len(),
+            max: cablebt_core::MAX_ID_BYTES,
+        }));
+    }
+    Ok(id)
+}
+
+/// Runs blocking work (planning, which grows with the route) off the async
+/// workers.
+async fn off_workers<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
+) -> Result<T, Status> {
+    match tokio::task::spawn_blocking(work).await {
+        Ok(result) => result.map_err(|e| status_of(&e)),
+        Err(e) => Err(Status::internal(format!("request task failed: {e}"))),
+    }
+}
+
 /// The service: shared state and delegation.
 #[derive(Debug, Clone)]
 pub struct SkillService {
@@ -43,18 +78,71 @@ pub fn status_of(error: &ApiError) -> Status {
     };
     match error {
         ApiError::InvalidTask { errors } => {
-            let violations: Vec<FieldViolation> = errors
-                .iter()
-                .map(|e| FieldViolation::new(format!("task.{}", e.field), e.problem.clone()))
-                .collect();
-            Status::with_error_details(
-                code,
-                error.to_string(),
-                ErrorDetails::with_bad_request(violations),
-            )
+            let (message, violations) = invalid_task_status(errors);
+            Status::with_error_details(code, message, ErrorDetails::with_bad_request(violations))
         }
         _ => Status::new(code, error.to_string()),
     }
+}
+
+/// Problems a refusal's status message spells out; the rest are counted.
+const PROBLEMS_IN_MESSAGE: usize = 5;
+/// The most bytes of field violations a status carries. The status travels in
+/// HTTP/2 trailers, which clients cap (gRPC C-core, under Python's grpcio,
+/// starts refusing at 8 KiB); this keeps message and details well under that.
+const MAX_VIOLATION_BYTES: usize = 4096;
+
+/// A refused task's status message and field violations, both bounded: the
+/// message lists the first few problems, the violations as many as fit in
+/// [`MAX_VIOLATION_BYTES`], each with one last entry counting the rest.
+fn invalid_task_status(errors: &[cablebt_core::ValidationError]) -> (String, Vec<FieldViolation>) {
+    // Validation's own count of what it left out, if it capped the list.
+    let (listed, uncounted) = match errors.split_last() {
+        Some((last, rest)) if last.field == "task" => (rest, unlisted_count(&last.problem)),
+        _ => (errors, 0),
+    };
+    let shown: Vec<String> = listed
+        .iter()
+        .take(PROBLEMS_IN_MESSAGE)
+        .map(ToString::to_string)
+        .collect();
+    let mut message = format!("task is invalid: {}", shown.join("; "));
+    let more = listed.len().saturating_sub(PROBLEMS_IN_MESSAGE) + uncounted;
+    if more > 0 {
+        message.push_str(&format!(
+            "; and {more} more problem(s) ({} in all; the google.rpc.BadRequest details list more)",
+            listed.len() + uncounted
+        ));
+    }
+    let mut violations = Vec::new();
+    let mut bytes = 0;
+    for e in listed {
+        let field = format!("task.{}", e.field);
+        bytes += field.len() + e.problem.len() + 8;
+        if bytes > MAX_VIOLATION_BYTES {
+            break;
+        }
+        violations.push(FieldViolation::new(field, e.problem.clone()));
+    }
+    if violations.len() < errors.len() {
+        violations.push(FieldViolation::new(
+            "task",
+            format!(
+                "and {} more problem(s) not listed here",
+                listed.len().saturating_sub(violations.len()) + uncounted
+            ),
+        ));
+    }
+    (message, violations)
+}
+
+/// The count in validation's last entry, "and N more problem(s) ...".
+fn unlisted_count(problem: &str) -> usize {
+    problem
+        .strip_prefix("and ")
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
 }
 
 fn wire_task(task: Option<v1::Task>) -> Result<cablebt_core::Task, ApiError> {
@@ -68,8 +156,9 @@ impl SkillServer for SkillService {
         &self,
         request: Request<v1::ValidateTaskRequest>,
     ) -> Result<Response<v1::ValidateTaskResponse>, Status> {
-        let task = wire_task(request.into_inner().task).map_err(|e| status_of(&e))?;
-        let plan = self.cell.skills().plan(&task).map_err(|e| status_of(&e))?;
+        let cell = self.cell.clone();
+        let task = request.into_inner().task;
+        let plan = off_workers(move || cell.skills().plan(&wire_task(task)?)).await?;
         Ok(Response::new(v1::ValidateTaskResponse {
             primitive_count: u32::try_from(plan.primitive_count()).unwrap_or(u32::MAX),
             cable_path_lower_bound_m: plan.cable_path_lower_bound_m,
@@ -81,8 +170,9 @@ impl SkillServer for SkillService {
         &self,
         request: Request<v1::StartExecutionRequest>,
     ) -> Result<Response<v1::StartExecutionResponse>, Status> {
-        let task = wire_task(request.into_inner().task).map_err(|e| status_of(&e))?;
-        let execution = self.cell.start(&task).map_err(|e| status_of(&e))?;
+        let cell = self.cell.clone();
+        let task = request.into_inner().task;
+        let execution = off_workers(move || cell.start(&wire_task(task)?)).await?;
         Ok(Response::new(v1::StartExecutionResponse {
             execution_id: execution.id().to_owned(),
             execution: Some(convert::execution_to_proto(&execution.snapshot())),
@@ -98,7 +188,7 @@ impl SkillServer for SkillService {
         let request = request.into_inner();
         let execution = self
             .cell
-            .get(&request.execution_id)
+            .get(execution_id(&request.execution_id)?)
             .map_err(|e| status_of(&e))?;
         let (sender, receiver) = mpsc::channel(WATCH_BUFFER);
         tokio::spawn(follow(execution, request.from_sequence, sender));
@@ -111,7 +201,7 @@ impl SkillServer for SkillService {
     ) -> Result<Response<v1::CancelExecutionResponse>, Status> {
         let snapshot = self
             .cell
-            .cancel(&request.into_inner().execution_id)
+            .cancel(execution_id(&request.into_inner().execution_id)?)
             .map_err(|e| status_of(&e))?;
         Ok(Response::new(v1::CancelExecutionResponse {
             execution: Some(convert::execution_to_proto(&snapshot)),
@@ -124,7 +214,7 @@ impl SkillServer for SkillService {
     ) -> Result<Response<v1::GetExecutionResponse>, Status> {
         let execution = self
             .cell
-            .get(&request.into_inner().execution_id)
+            .get(execution_id(&request.into_inner().execution_id)?)
             .map_err(|e| status_of(&e))?;
         Ok(Response::new(v1::GetExecutionResponse {
             execution: Some(convert::execution_to_proto(&execution.snapshot())),
@@ -137,7 +227,7 @@ impl SkillServer for SkillService {
     ) -> Result<Response<v1::GetTreeResponse>, Status> {
         let execution = self
             .cell
-            .get(&request.into_inner().execution_id)
+            .get(execution_id(&request.into_inner().execution_id)?)
             .map_err(|e| status_of(&e))?;
         let tree = execution.tree();
         Ok(Response::new(v1::GetTreeResponse {

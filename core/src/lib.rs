@@ -8,4 +8,7 @@ pub mod taskfile;
 pub mod validate;
 
 pub use task::{Fixture, FixtureType, Pose2D, Task, WrapDirection};
-pub use validate::{ValidationError, cable_path_lower_bound_m, validate_task};
+pub use validate::{
+    MAX_ID_BYTES, MAX_PROBLEMS, MAX_ROUTE_FIXTURES, ValidationError, cable_path_lower_bound_m,
+    cap_problems, validate_task,
+};

@@ -14,6 +14,12 @@
 //! - every footprint ([`crate::footprint`]) lies wholly on the board and no two
 //!   overlap;
 //! - the cable can reach: [`cable_path_lower_bound_m`] is shorter than the cable.
+//!
+//! Inputs are bounded before any of that: a route of more than
+//! [`MAX_ROUTE_FIXTURES`] is refused at once, naming `route`; a board id or
+//! fixture id longer than [`MAX_ID_BYTES`] is refused; and the list of problems
+//! is cut to the first [`MAX_PROBLEMS`] and a last entry counting the rest
+//! ([`cap_problems`]).
 
 use std::collections::HashMap;
 
@@ -22,6 +28,51 @@ use nalgebra::Point2;
 use crate::footprint::Footprint;
 use crate::spec;
 use crate::task::{Fixture, FixtureType, Pose2D, Task};
+
+/// The longest route a task may have, fixtures (the paper's boards have 6; a
+/// 0.60 × 0.45 m board holds a few dozen).
+pub const MAX_ROUTE_FIXTURES: usize = 64;
+/// The longest board id or fixture id, bytes of UTF-8.
+pub const MAX_ID_BYTES: usize = 128;
+/// The most problems a refusal lists; the rest are counted in one last entry.
+pub const MAX_PROBLEMS: usize = 100;
+
+/// Cuts `errors` to the first [`MAX_PROBLEMS`], adding one entry that counts the
+/// ones left out (field `task`).
+pub fn cap_problems(mut errors: Vec<ValidationError>) -> Vec<ValidationError> {
+    if errors.len() > MAX_PROBLEMS {
+        let rest = errors.len() - MAX_PROBLEMS;
+        errors.truncate(MAX_PROBLEMS);
+        errors.push(ValidationError::new(
+            "task",
+            format!("and {rest} more problem(s) not listed (the first {MAX_PROBLEMS} are)"),
+        ));
+    }
+    errors
+}
+
+/// The refusal of a route longer than [`MAX_ROUTE_FIXTURES`], if it is one.
+pub fn route_length_problem(len: usize) -> Option<ValidationError> {
+    (len > MAX_ROUTE_FIXTURES).then(|| {
+        ValidationError::new(
+            "route",
+            format!("has {len} fixtures; at most {MAX_ROUTE_FIXTURES} are allowed"),
+        )
+    })
+}
+
+/// The refusal of an id longer than [`MAX_ID_BYTES`], if it is one.
+fn id_length_problem(field: String, id: &str) -> Option<ValidationError> {
+    (id.len() > MAX_ID_BYTES).then(|| {
+        ValidationError::new(
+            field,
+            format!(
+                "is {} bytes long; at most {MAX_ID_BYTES} are allowed",
+                id.len()
+            ),
+        )
+    })
+}
 
 /// One reason a task was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -93,9 +144,16 @@ fn fixture_point_in_board(pose: &Pose2D, x_m: f64, y_m: f64) -> Point2<f64> {
 
 /// Runs every check on `task`, returning all failures found (empty means valid).
 pub fn validate_task(task: &Task) -> Result<(), Vec<ValidationError>> {
-    let mut errors = Vec::new();
     let route = &task.route;
     let n = route.len();
+    // Before anything that grows with the route (the overlap check is
+    // quadratic in it).
+    if let Some(too_long) = route_length_problem(n) {
+        return Err(vec![too_long]);
+    }
+    let mut errors: Vec<ValidationError> = id_length_problem("boardId".into(), &task.board_id)
+        .into_iter()
+        .collect();
     match n {
         0 => errors.push(ValidationError::new(
             "route",
@@ -113,6 +171,8 @@ pub fn validate_task(task: &Task) -> Result<(), Vec<ValidationError>> {
         let at = |field: &str| format!("route[{i}].{field}");
         if fixture.id.is_empty() {
             errors.push(ValidationError::new(at("id"), "is empty"));
+        } else if let Some(too_long) = id_length_problem(at("id"), &fixture.id) {
+            errors.push(too_long);
         } else if let Some(first) = first_with_id.get(fixture.id.as_str()) {
             errors.push(ValidationError::new(
                 at("id"),
@@ -189,7 +249,7 @@ pub fn validate_task(task: &Task) -> Result<(), Vec<ValidationError>> {
     if errors.is_empty() {
         Ok(())
     } else {
-        Err(errors)
+        Err(cap_problems(errors))
     }
 }
 
@@ -279,6 +339,59 @@ mod tests {
             pose: Pose2D { x, y, yaw },
             wrap: (kind == FixtureType::Pivot).then_some(WrapDirection::Ccw),
         }
+    }
+
+    #[test]
+    fn a_route_over_the_limit_is_refused_alone_naming_route() {
+        let mut task = valid_task();
+        let peg = task.route[2].clone();
+        task.route = (0..=MAX_ROUTE_FIXTURES).map(|_| peg.clone()).collect();
+        let errors = validate_task(&task).unwrap_err();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert_eq!(errors[0].field, "route");
+        assert!(
+            errors[0].problem.contains("has 65 fixtures; at most 64"),
+            "{errors:?}"
+        );
+        // At the limit the route is checked as usual (every problem listed).
+        task.route.pop();
+        let errors = validate_task(&task).unwrap_err();
+        assert!(
+            errors
+                .iter()
+                .all(|e| e.field != "route" || !e.problem.contains("at most"))
+        );
+    }
+
+    #[test]
+    fn ids_over_the_limit_are_refused_by_field() {
+        let mut task = valid_task();
+        task.board_id = "b".repeat(MAX_ID_BYTES + 1);
+        task.route[3].id = "é".repeat(MAX_ID_BYTES);
+        let errors = validate_task(&task).unwrap_err();
+        let fields: Vec<&str> = errors.iter().map(|e| e.field.as_str()).collect();
+        assert_eq!(fields, ["boardId", "route[3].id"], "{errors:?}");
+        task.board_id = "b".repeat(MAX_ID_BYTES);
+        task.route[3].id = "slot-2".into();
+        assert_eq!(validate_task(&task), Ok(()));
+    }
+
+    #[test]
+    fn problem_lists_keep_the_first_hundred_and_count_the_rest() {
+        let errors: Vec<ValidationError> = (0..250)
+            .map(|i| ValidationError::new(format!("route[{i}]"), "bad"))
+            .collect();
+        let capped = cap_problems(errors.clone());
+        assert_eq!(capped.len(), MAX_PROBLEMS + 1);
+        assert_eq!(capped[..MAX_PROBLEMS], errors[..MAX_PROBLEMS]);
+        assert!(
+            capped[MAX_PROBLEMS].problem.starts_with("and 150 more"),
+            "{capped:?}"
+        );
+        assert_eq!(
+            cap_problems(errors[..MAX_PROBLEMS].to_vec()).len(),
+            MAX_PROBLEMS
+        );
     }
 
     /// The six-fixture route of `examples/task.json`.

@@ -11,5 +11,6 @@ mod api;
 mod bench;
 mod cli;
 mod harness;
+mod limits;
 mod services;
 mod sim_run;
