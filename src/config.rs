@@ -36,12 +36,15 @@ pub enum Backend {
     Mock {},
     /// The simulated cell (`cablebt-sim`): the board in `board` (a task file whose
     /// fixtures are the board's, at their nominal poses) with the noise `seed`
-    /// draws, and tactile perception on its GelSight frames (`touch`).
+    /// draws, and tactile perception on its GelSight frames (`touch`). The
+    /// default backend: with no `board`, the built-in example board
+    /// ([`EXAMPLE_BOARD_JSON`], `examples/task.json`).
     Sim {
-        /// The board's task file.
-        board: std::path::PathBuf,
+        /// The board's task file; the built-in example board when absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        board: Option<std::path::PathBuf>,
         /// The trial's seed.
-        #[serde(default)]
+        #[serde(default = "default_sim_seed")]
         seed: u64,
         /// Where the tactile state comes from.
         #[serde(default)]
@@ -49,9 +52,24 @@ pub enum Backend {
     },
 }
 
+/// The built-in example board (`examples/task.json`): the simulated cell's
+/// board when the configuration names none.
+pub const EXAMPLE_BOARD_JSON: &str = include_str!("../examples/task.json");
+
+/// The simulated cell's seed when the configuration gives none.
+fn default_sim_seed() -> u64 {
+    1
+}
+
+/// With no configuration the server runs the simulated cell on the example
+/// board, with tactile perception; the scripted mock is for tests.
 impl Default for Backend {
     fn default() -> Self {
-        Backend::Mock {}
+        Backend::Sim {
+            board: None,
+            seed: default_sim_seed(),
+            touch: crate::simulation::TouchSource::default(),
+        }
     }
 }
 
@@ -61,11 +79,13 @@ impl Backend {
         match self {
             Backend::Mock {} => Ok(MockRig::cell_like().rig()),
             Backend::Sim { board, seed, touch } => {
-                let board = cablebt_core::taskfile::read_task_file(board).map_err(|e| {
-                    ApiError::Config {
-                        field: "backend.board",
-                        problem: e.to_string(),
-                    }
+                let board = match board {
+                    Some(path) => cablebt_core::taskfile::read_task_file(path),
+                    None => cablebt_core::taskfile::parse_task_json(EXAMPLE_BOARD_JSON),
+                }
+                .map_err(|e| ApiError::Config {
+                    field: "backend.board",
+                    problem: e.to_string(),
                 })?;
                 Ok(crate::simulation::SimulatedCell::new(&board, *seed, *touch)?.rig)
             }
@@ -167,7 +187,7 @@ mod tests {
         assert_eq!(
             config.backend,
             Backend::Sim {
-                board: "examples/task.json".into(),
+                board: Some("examples/task.json".into()),
                 seed: 1,
                 touch: crate::simulation::TouchSource::Perception,
             }
@@ -177,7 +197,7 @@ mod tests {
     #[test]
     fn sim_backend_with_a_missing_board_names_the_field() {
         let backend = Backend::Sim {
-            board: "no/such/board.json".into(),
+            board: Some("no/such/board.json".into()),
             seed: 0,
             touch: crate::simulation::TouchSource::GroundTruth,
         };
@@ -216,6 +236,50 @@ mod tests {
         let config = ServerConfig::from_json("{}").unwrap();
         assert_eq!(config, ServerConfig::default());
         assert_eq!(config.control.rate_hz, 250.0);
+    }
+
+    #[test]
+    fn no_config_serves_the_simulated_cell_on_the_example_board() {
+        let config = ServerConfig::default();
+        assert_eq!(
+            config.backend,
+            Backend::Sim {
+                board: None,
+                seed: 1,
+                touch: crate::simulation::TouchSource::Perception,
+            }
+        );
+        assert!(
+            config
+                .skill_set()
+                .unwrap()
+                .trees()
+                .sources()
+                .iter()
+                .all(|(f, _)| !f.starts_with("trees/baseline/"))
+        );
+        // The simulated cell: its arm is not where the scripted mock's starts.
+        let sim_tcp = config
+            .backend
+            .build_rig()
+            .unwrap()
+            .arm
+            .state()
+            .unwrap()
+            .tcp_in_base;
+        let mock_tcp = Backend::Mock {}
+            .build_rig()
+            .unwrap()
+            .arm
+            .state()
+            .unwrap()
+            .tcp_in_base;
+        assert!(
+            (sim_tcp.translation.vector - mock_tcp.translation.vector).norm() > 1e-3,
+            "{sim_tcp:?} vs the mock's {mock_tcp:?}"
+        );
+        let sim = ServerConfig::from_json(r#"{"backend": {"type": "sim"}}"#).unwrap();
+        assert_eq!(sim, config);
     }
 
     #[test]

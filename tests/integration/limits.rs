@@ -91,7 +91,9 @@ async fn problem_lists_are_capped_with_the_count_of_the_rest() {
     assert_eq!(status.code(), Code::InvalidArgument);
     // The message spells out the first few and counts the rest.
     assert!(
-        status.message().contains("and 2013 more problem(s) (2018 in all"),
+        status
+            .message()
+            .contains("and 2013 more problem(s) (2018 in all"),
         "{}",
         status.message()
     );
