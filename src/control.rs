@@ -7,6 +7,12 @@
 //! transitions in the execution's log without waiting on any watcher. With
 //! `realtime` set the loop also paces itself to the wall clock, the one place in
 //! cablebt that reads it.
+//!
+//! Whatever ends an execution (success, failure, cancel, time limit, a device
+//! error, a panicking node, shutdown), the loop halts every running node and
+//! then leaves the hardware safe ([`make_safe`]): force mode ended and the arm
+//! stopped where it is; the gripper is not commanded, so it keeps holding what
+//! it holds.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -14,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use cablebt_hw::Clock;
+use cablebt_hw::{ArmMode, Rig};
 use cablebt_skills::{NodeStatus, Tree};
 
 use crate::config::ControlConfig;
@@ -25,7 +31,7 @@ use crate::execution::Execution;
 pub(crate) fn spawn(
     execution: Arc<Execution>,
     tree: Tree,
-    clock: Arc<dyn Clock>,
+    rig: Rig,
     config: ControlConfig,
     shutdown: Arc<AtomicBool>,
 ) -> std::io::Result<JoinHandle<()>> {
@@ -33,22 +39,48 @@ pub(crate) fn spawn(
         .name(format!("control-{}", execution.id()))
         .spawn(move || {
             let outcome = catch_unwind(AssertUnwindSafe(|| {
-                run(&execution, tree, clock.as_ref(), &config, &shutdown)
+                run(&execution, tree, &rig, &config, &shutdown)
             }));
             if let Err(panic) = outcome {
-                let message = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| (*s).to_owned())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".to_owned());
+                let message = panic_message(panic.as_ref());
                 tracing::error!(execution = %execution.id(), %message, "control loop panicked");
+                make_safe(&rig, &execution);
                 execution.finish(
                     ExecutionState::Aborted,
                     Some(format!("control loop panicked: {message}")),
-                    clock.now_s(),
+                    rig.clock.now_s(),
                 );
             }
         })
+}
+
+/// The text of a caught panic.
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_owned())
+}
+
+/// Leaves the hardware safe at the end of an execution: ends force mode if the
+/// arm is in it, then stops the arm where it is. The gripper is left alone (it
+/// keeps holding). A call that fails is logged and the rest still run; an arm
+/// in a protective stop stays stopped.
+pub(crate) fn make_safe(rig: &Rig, execution: &Execution) {
+    // An arm whose state cannot be read gets every call.
+    let mode = rig.arm.state().map(|s| s.mode).ok();
+    let (end_force, stop) = match mode {
+        Some(ArmMode::ProtectiveStop | ArmMode::Idle) => (false, false),
+        Some(ArmMode::PoseStreaming) => (false, true),
+        Some(ArmMode::ForceMode) | None => (true, true),
+    };
+    if end_force && let Err(e) = rig.arm.end_force_mode() {
+        tracing::warn!(execution = %execution.id(), "ending force mode: {e}");
+    }
+    if stop && let Err(e) = rig.arm.stop() {
+        tracing::warn!(execution = %execution.id(), "stopping the arm: {e}");
+    }
 }
 
 /// How a run ended, before it is recorded.
@@ -71,10 +103,11 @@ impl Ending {
 fn run(
     execution: &Execution,
     mut tree: Tree,
-    clock: &dyn Clock,
+    rig: &Rig,
     config: &ControlConfig,
     shutdown: &AtomicBool,
 ) {
+    let clock = rig.clock.as_ref();
     let period_s = config.period_s();
     let t0 = clock.now_s();
     let wall_start = Instant::now();
@@ -115,7 +148,15 @@ fn run(
         let tick_s = clock.now_s();
         let dt_s = tick_s - now_s;
         now_s = tick_s;
-        let status = tree.tick(now_s, dt_s);
+        let status = match catch_unwind(AssertUnwindSafe(|| tree.tick(now_s, dt_s))) {
+            Ok(status) => status,
+            Err(panic) => {
+                let message = panic_message(panic.as_ref());
+                tracing::error!(execution = %execution.id(), %message, "a node panicked");
+                execution.record_tick(tree.tick_count(), now_s, tree.drain_trace());
+                break Ending::aborted(format!("a node panicked: {message}"), true);
+            }
+        };
         execution.record_tick(tree.tick_count(), now_s, tree.drain_trace());
         match status {
             NodeStatus::Running => {}
@@ -130,16 +171,27 @@ fn run(
                 let reason = tree
                     .failure_reason()
                     .unwrap_or_else(|| "the tree failed".to_owned());
-                break Ending::aborted(reason, false);
+                // A failed tree may still have running nodes (a parallel's
+                // other branch): halt them too.
+                break Ending::aborted(reason, true);
             }
             NodeStatus::Idle => {
-                break Ending::aborted("the tree went idle without finishing".to_owned(), false);
+                break Ending::aborted("the tree went idle without finishing".to_owned(), true);
             }
         }
     };
     if ending.halt {
-        tree.halt(now_s);
+        // A node that panicked may panic again when halted; the hardware is
+        // made safe either way.
+        if let Err(panic) = catch_unwind(AssertUnwindSafe(|| tree.halt(now_s))) {
+            tracing::error!(
+                execution = %execution.id(),
+                message = %panic_message(panic.as_ref()),
+                "halting the tree panicked"
+            );
+        }
         execution.record_tick(tree.tick_count(), now_s, tree.drain_trace());
     }
+    make_safe(rig, execution);
     execution.finish(ending.state, ending.reason, now_s);
 }

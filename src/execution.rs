@@ -480,7 +480,7 @@ impl Cell {
         let thread = control::spawn(
             execution.clone(),
             tree,
-            self.rig.clock.clone(),
+            self.rig.clone(),
             self.control,
             self.shutdown.clone(),
         )

@@ -12,5 +12,6 @@ mod bench;
 mod cli;
 mod harness;
 mod limits;
+mod safety;
 mod services;
 mod sim_run;
