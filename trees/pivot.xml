@@ -1,47 +1,39 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Pivoting around a peg (paper, Method, "Pivoting around pegs"): follow the cable to a
-  waypoint by the peg; tilt back and move down until the tactile signal shows the cable
-  touching the board (a clockwise torque, as when the cable's rear hits a fixture from the
-  top), tucking it under the cap; sweep on a circle centred at the start position until
-  the cable meets the peg (its tension rises); then move on a circle about the peg in the
-  wrap direction. The cable must stay in the fingers throughout (a reactive guard), and a
-  descent that never finds the board backs up and tries once more.
+  Pivoting around a peg (paper, Method, "Pivoting around pegs"), from the hand-off a
+  few centimetres before the peg with the cable taut in the fingers: grip firmly and
+  go down, so the held cable runs under the cap; loosen to a sliding grip and slide
+  beside the peg on the side the cable passes (the cable runs through the fingers, so
+  there is cable enough to wind on); then move round the peg on a circle in the wrap's
+  sense, T's x kept along the cable, until the cable meets the shaft, felt as the
+  tension rising in the pad (the peg found by touch), and on round past the outgoing
+  direction, the circle's radius a closed loop on that tension. Then grip firmly and
+  check by touch that the wrap holds: a short pull away from the peg must meet
+  resistance. The hand-off leaves the cable taut from the peg toward the next fixture.
 -->
 <root BTCPP_format="4">
   <BehaviorTree ID="pivot">
     <Sequence name="pivot">
-      <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" waypoint="{waypoint}" tilt_pose="{tilt_pose}" sweep_center="{sweep_center}" sweep_rad="{sweep_rad}" peg_center="{peg_center}" wrap_rad="{wrap_rad}"/>
-      <SubTree ID="follow_to" name="follow to the peg" target="{waypoint}" _autoremap="true"/>
+      <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" orbit_radius_m="{orbit_radius_m}" orbit_height_m="{orbit_height_m}" wrap_extra_rad="{wrap_extra_rad}" incoming_clearance_m="{incoming_clearance_m}" low_pose="{low_pose}" beside_pose="{beside_pose}" peg_center="{peg_center}" cable_from="{cable_from}" away="{away}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
-      <ReactiveSequence name="holding the cable">
-        <Inverter>
-          <ContactLost name="cable lost"/>
-        </Inverter>
-        <Sequence name="tuck and wrap">
-          <MoveToPose name="tilt back" target="{tilt_pose}"/>
-          <RetryUntilSuccessful name="find the board" num_attempts="2">
-            <Fallback name="descend or back up">
-              <ReactiveFallback name="down until board contact">
-                <TorqueSpike name="board contact" sign="cw" threshold_nm="{board_torque_nm}"/>
-                <ForceFailure>
-                  <MoveLine name="down" direction="0;0;-1" distance_m="{descend_m}" speed_m_per_s="0.01"/>
-                </ForceFailure>
-              </ReactiveFallback>
-              <ForceFailure>
-                <MoveToPose name="back up" target="{tilt_pose}"/>
-              </ForceFailure>
-            </Fallback>
-          </RetryUntilSuccessful>
-          <ReactiveFallback name="sweep until peg contact">
-            <TensionAbove name="peg contact" threshold_n="{peg_tension_n}"/>
-            <ForceFailure>
-              <MoveArc name="sweep about the start" center="{sweep_center}" angle_rad="{sweep_rad}" rotate_tool="true"/>
-            </ForceFailure>
-          </ReactiveFallback>
-          <MoveArc name="wrap about the peg" center="{peg_center}" angle_rad="{wrap_rad}" rotate_tool="true"/>
-        </Sequence>
-      </ReactiveSequence>
+      <MoveToPose name="down under the cap" target="{low_pose}" speed_m_per_s="{descend_speed_m_per_s}"/>
+      <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
+      <MoveToPose name="slide beside the peg" target="{beside_pose}" speed_m_per_s="{slide_speed_m_per_s}"/>
+      <ReactiveFallback name="round until the peg is felt">
+        <TensionAbove name="peg contact" threshold_n="{peg_tension_n}"/>
+        <ForceFailure>
+          <WrapAboutPeg name="round toward the peg" center="{peg_center}" cable_from="{cable_from}" until="{away}" wrap="{wrap}" speed_m_per_s="{wrap_speed_m_per_s}"/>
+        </ForceFailure>
+      </ReactiveFallback>
+      <WrapAboutPeg name="wrap about the peg" center="{peg_center}" cable_from="{cable_from}" until="{away}" wrap="{wrap}" speed_m_per_s="{wrap_speed_m_per_s}" tension_n="{wrap_tension_n}" radius_gain_m_per_s_per_n="{radius_gain_m_per_s_per_n}" min_radius_m="{min_radius_m}" max_radius_m="{max_radius_m}"/>
+      <CloseUntilGripForce name="grip to check" force_n="{grip_force_n}"/>
+      <ReactiveFallback name="pull until the wrap resists">
+        <TensionAbove name="resists" threshold_n="{check_tension_n}"/>
+        <ForceFailure>
+          <MoveLine name="pull away from the peg" direction="{away}" distance_m="{check_pull_m}" speed_m_per_s="{pull_speed_m_per_s}"/>
+        </ForceFailure>
+      </ReactiveFallback>
+      <GripperMoveTo name="lay the cable down" width_m="{lay_down_width_m}"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
@@ -54,19 +46,10 @@
       <input_port name="grasp_force_n" type="double" default="5.0">Force limit of the gripper&apos;s grasp, N (5 to 80).</input_port>
       <input_port name="settle_s" type="double" default="0.2">How long to wait for the tactile force once the gripper holds, s.</input_port>
     </Action>
-    <Condition ID="ContactLost">
-      <MetadataFields><Metadata description="Succeeds when nothing touches the pad (or the contact is smaller than an area)."/></MetadataFields>
-      <input_port name="min_area_m2" type="double" default="0">Smallest contact area that still counts, m^2.</input_port>
-    </Condition>
-    <Action ID="MoveArc">
-      <MetadataFields><Metadata description="Moves the TCP along a circular arc about a vertical axis."/></MetadataFields>
-      <input_port name="center" type="Vector3">A point on the arc&apos;s vertical axis, in B (z ignored).</input_port>
-      <input_port name="angle_rad" type="double">Angle to turn, rad, counter-clockwise seen from above.</input_port>
-      <input_port name="speed_m_per_s" type="double" default="0.02">Linear TCP speed, m/s (capped at the spec&apos;s limit).</input_port>
-      <input_port name="angular_speed_rad_per_s" type="double" default="0.3">Angular TCP speed, rad/s (capped at the spec&apos;s limit).</input_port>
-      <input_port name="rotate_tool" type="bool" default="true">Whether the tool turns with the arc.</input_port>
-      <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
-      <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
+    <Action ID="GripperMoveTo">
+      <MetadataFields><Metadata description="Moves the fingers to a width."/></MetadataFields>
+      <input_port name="width_m" type="double">Opening between the fingers, m.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.05">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
     </Action>
     <Action ID="MoveLine">
       <MetadataFields><Metadata description="Moves the TCP along a straight line from where it is, optionally wiggling sideways."/></MetadataFields>
@@ -87,25 +70,28 @@
       <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
       <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
     </Action>
+    <Action ID="OpenUntilGripForce">
+      <MetadataFields><Metadata description="Opens the gripper slowly until the tactile grip force falls below a threshold, then stops."/></MetadataFields>
+      <input_port name="force_n" type="double" default="0.3">Tactile grip force to fall below, N.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.005">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+      <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
+    </Action>
     <Action ID="PlanPivot">
-      <MetadataFields><Metadata description="Plans the pivot primitive: the waypoint by the peg, the tilt, the sweep about the start and the wrap about the peg."/></MetadataFields>
+      <MetadataFields><Metadata description="Plans the pivot primitive: down at the hand-off, beside the peg on the cable&apos;s side, and the wrap about the peg."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The peg, in B.</input_port>
       <input_port name="prev_fixture" type="Pose2D">The previous fixture on the route, in B.</input_port>
       <input_port name="next_fixture" type="Pose2D">The next fixture on the route, in B.</input_port>
       <input_port name="wrap" type="std::string">ccw or cw.</input_port>
       <input_port name="start_pose" type="Pose3">TCP pose where the primitive starts (the hand-off), in B.</input_port>
-      <input_port name="approach_m" type="double" default="0.03">Waypoint&apos;s distance past the peg along the incoming direction, m.</input_port>
-      <input_port name="side_offset_m" type="double" default="0.02">Waypoint&apos;s distance beside the peg, on the side the cable passes, m.</input_port>
-      <input_port name="height_m" type="double" default="0.03">TCP height at the waypoint, m.</input_port>
-      <input_port name="tilt_rad" type="double" default="0.3">Backward tilt about the tool&apos;s y before descending, rad.</input_port>
-      <input_port name="sweep_max_rad" type="double" default="0.8">Largest sweep about the start before the cable must meet the peg, rad.</input_port>
-      <input_port name="wrap_extra_rad" type="double" default="0.3">Angle wrapped past the outgoing direction, rad.</input_port>
-      <output_port name="waypoint" type="Pose3">TCP pose by the peg.</output_port>
-      <output_port name="tilt_pose" type="Pose3">The waypoint, tilted back.</output_port>
-      <output_port name="sweep_center" type="Vector3">Centre of the sweep (the start position), in B.</output_port>
-      <output_port name="sweep_rad" type="double">Signed sweep angle, rad.</output_port>
+      <input_port name="orbit_radius_m" type="double" default="0.035">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
+      <input_port name="orbit_height_m" type="double" default="0.004">TCP height while wrapping (the held cable under the cap), m.</input_port>
+      <input_port name="wrap_extra_rad" type="double" default="0.4">Angle wrapped past the outgoing direction, rad.</input_port>
+      <input_port name="incoming_clearance_m" type="double" default="0.016">Least distance of the TCP from the incoming cable where the wrap ends, m.</input_port>
+      <output_port name="low_pose" type="Pose3">The hand-off, down at the wrapping height.</output_port>
+      <output_port name="beside_pose" type="Pose3">TCP pose beside the peg, T&apos;s x along the cable.</output_port>
       <output_port name="peg_center" type="Vector3">The peg&apos;s axis, in B.</output_port>
-      <output_port name="wrap_rad" type="double">Signed wrap angle about the peg, rad.</output_port>
+      <output_port name="cable_from" type="Vector3">Where the held cable comes from (the previous fixture), in B.</output_port>
+      <output_port name="away" type="Vector3">Unit direction from the peg where the wrap ends (the outgoing way, past it), in B.</output_port>
     </Action>
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
@@ -116,14 +102,23 @@
       <input_port name="threshold_n" type="double" default="0.8">Tension above the tare, N.</input_port>
       <input_port name="offset_n" type="double" default="0">Tare subtracted first (from ReadTension), N.</input_port>
     </Condition>
-    <Condition ID="TorqueSpike">
-      <MetadataFields><Metadata description="Succeeds while the in-plane torque of the given sign, or its rate, exceeds a threshold."/></MetadataFields>
-      <input_port name="threshold_nm" type="double" default="0.004">Torque, N m.</input_port>
-      <input_port name="rate_threshold_nm_per_s" type="double" default="inf">Torque rate, N m/s (inf: ignore the rate).</input_port>
-      <input_port name="sign" type="std::string" default="any">ccw (positive on screen), cw, or any.</input_port>
-    </Condition>
+    <Action ID="WrapAboutPeg">
+      <MetadataFields><Metadata description="Moves the fingers round a peg on a circle whose radius keeps the felt tension, T&apos;s x along the cable (straight from where it comes from, then tangent from the shaft)."/></MetadataFields>
+      <input_port name="center" type="Vector3">The peg&apos;s axis, in B (z ignored).</input_port>
+      <input_port name="cable_from" type="Vector3">Where the held cable comes from, in B (z ignored).</input_port>
+      <input_port name="until" type="Vector3">Direction from the peg, in B, at which the turn ends.</input_port>
+      <input_port name="wrap" type="std::string">The wrap&apos;s sense: ccw or cw (seen from above).</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.02">Linear TCP speed, m/s (capped at the spec&apos;s limit).</input_port>
+      <input_port name="angular_speed_rad_per_s" type="double" default="0.3">Angular speed about the peg, rad/s (capped at the spec&apos;s limit).</input_port>
+      <input_port name="tension_n" type="double" default="0.5">Tension the radius loop keeps, N.</input_port>
+      <input_port name="radius_gain_m_per_s_per_n" type="double" default="0">Radial speed per newton of tension error, m/s/N (0: a fixed radius).</input_port>
+      <input_port name="min_radius_m" type="double" default="0.028">Smallest radius (the fingers clear of the cap), m.</input_port>
+      <input_port name="max_radius_m" type="double" default="0.045">Largest radius, m.</input_port>
+      <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
+      <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
+    </Action>
     <SubTree ID="pivot">
-      <MetadataFields><Metadata description="Pivoting: follow to a waypoint by the peg, tilt back and tuck the cable under the cap, sweep until it meets the peg, wrap it around in the given direction."/></MetadataFields>
+      <MetadataFields><Metadata description="Pivoting: down with the cable under the cap, slide beside the peg, round it until the cable is felt against the shaft and on past the outgoing direction keeping the tension, then a pull that must meet resistance."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The peg's pose in B.</input_port>
       <input_port name="prev_fixture" type="Pose2D">The previous fixture's pose in B.</input_port>
       <input_port name="next_fixture" type="Pose2D">The next fixture's pose in B.</input_port>
@@ -131,13 +126,24 @@
       <input_port name="start_pose" type="Pose3">TCP pose where the previous primitive ended, in B.</input_port>
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force for a firm hold, N.</input_port>
-      <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
-      <input_port name="tension_n" type="double" default="0.8">Tension that ends a pull, N.</input_port>
-      <input_port name="step_m" type="double" default="0.03">Longest slide a cycle, m.</input_port>
-      <input_port name="max_cycles" type="int" default="20">Regrasp cycles before giving up.</input_port>
-      <input_port name="board_torque_nm" type="double" default="0.003">Clockwise torque that shows the cable on the board, N m.</input_port>
-      <input_port name="descend_m" type="double" default="0.03">Longest descent looking for the board, m.</input_port>
-      <input_port name="peg_tension_n" type="double" default="1.2">Tension that shows the cable against the peg, N.</input_port>
+      <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening to the sliding grip, N.</input_port>
+      <input_port name="slide_width_m" type="double" default="0.005">Widest opening of the sliding grip, m.</input_port>
+      <input_port name="orbit_radius_m" type="double" default="0.035">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
+      <input_port name="orbit_height_m" type="double" default="0.004">TCP height while wrapping, m.</input_port>
+      <input_port name="wrap_extra_rad" type="double" default="0.4">Angle wrapped past the outgoing direction, rad.</input_port>
+      <input_port name="incoming_clearance_m" type="double" default="0.016">Least distance of the TCP from the incoming cable where the wrap ends, m.</input_port>
+      <input_port name="lay_down_width_m" type="double" default="0.03">Finger opening that lays the wrapped cable down at the end (it stays between the fingers), m.</input_port>
+      <input_port name="descend_speed_m_per_s" type="double" default="0.01">Speed going down at the hand-off, m/s.</input_port>
+      <input_port name="slide_speed_m_per_s" type="double" default="0.01">Speed of the slide beside the peg, m/s.</input_port>
+      <input_port name="wrap_speed_m_per_s" type="double" default="0.01">TCP speed round the peg, m/s.</input_port>
+      <input_port name="peg_tension_n" type="double" default="0.8">Tension that shows the cable against the shaft, N.</input_port>
+      <input_port name="wrap_tension_n" type="double" default="0.8">Tension the wrap&apos;s radius loop keeps, N.</input_port>
+      <input_port name="radius_gain_m_per_s_per_n" type="double" default="0">Radial speed per newton of tension error while wrapping, m/s/N.</input_port>
+      <input_port name="min_radius_m" type="double" default="0.028">Smallest wrapping radius, m.</input_port>
+      <input_port name="max_radius_m" type="double" default="0.045">Largest wrapping radius, m.</input_port>
+      <input_port name="check_tension_n" type="double" default="0.8">Tension a checking pull must meet, N.</input_port>
+      <input_port name="check_pull_m" type="double" default="0.01">Longest checking pull, m.</input_port>
+      <input_port name="pull_speed_m_per_s" type="double" default="0.005">Checking pull speed, m/s.</input_port>
     </SubTree>
   </TreeNodesModel>
 </root>

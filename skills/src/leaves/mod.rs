@@ -6,6 +6,7 @@
 //! | [`arm`] | `MoveToPose`, `MoveLine`, `MoveArc`, `HybridForceMotion`, `SlideAlongCable`, `ReadTcpPose` |
 //! | [`gripper`] | `CloseUntilGripForce`, `OpenUntilGripForce`, `GripperMoveTo` |
 //! | [`tactile`] | `GripForceAbove`, `GripForceBelow`, `TensionAbove`, `TorqueSpike`, `ForceDrop`, `ContactLost`, `ContactCentred`, `TcpNear` |
+//! | [`pivot`] | `WrapAboutPeg` |
 //! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanSlot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
 //! | [`baseline`] | `GripperGrasp`, `PlanBaselineFollow`, `PlanBaselinePivot`, `PlanBaselineSlot`, `PlanBaselineInsert` (the open-loop baseline) |
 
@@ -20,6 +21,7 @@ use crate::{NodeId, NodeStatus};
 pub mod arm;
 pub mod baseline;
 pub mod gripper;
+pub mod pivot;
 pub mod plan;
 pub mod tactile;
 

@@ -7,7 +7,7 @@
 
 use cablebt_core::Pose2D;
 use cablebt_core::spec;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Isometry3, Translation3, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -114,36 +114,35 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let next: Pose2D = ctx.input("next_fixture")?;
     let start: Isometry3<f64> = ctx.input("start_pose")?;
     let s = wrap_sign(ctx)?;
-    let approach: f64 = ctx.input("approach_m")?;
-    let side: f64 = ctx.input("side_offset_m")?;
-    let z: f64 = ctx.input("height_m")?;
-    let tilt: f64 = ctx.input("tilt_rad")?;
-    let sweep: f64 = ctx.input("sweep_max_rad")?;
+    let radius: f64 = ctx.input("orbit_radius_m")?;
+    let z: f64 = ctx.input("orbit_height_m")?;
     let extra: f64 = ctx.input("wrap_extra_rad")?;
     let d = unit_or(xy(&peg) - xy(&prev), planar(peg.yaw));
     let n = left_normal(d);
-    // Pass the peg on the side that leaves it on the cable's left for CCW.
-    let way = xy(&peg) + d * approach - n * (s * side);
-    let waypoint = tool_down_pose(at(way, z), heading(d));
-    let tilted = Isometry3::from_parts(
-        waypoint.translation,
-        waypoint.rotation * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), tilt),
-    );
-    // The turn from the incoming to the outgoing direction, taken the wrap's way.
+    let here = start.translation.vector.xy();
+    // Down where the hand-off left the cable, still along the way.
+    let low = tool_down_pose(at(here, z), heading_of(&start));
+    // Beside the peg on the side the cable passes (the peg on its left for
+    // CCW), T's x along the straight cable from the previous fixture.
+    let beside = xy(&peg) - n * (s * radius);
+    let beside_pose = tool_down_pose(at(beside, z), heading(beside - xy(&prev)));
+    let clearance: f64 = ctx.input("incoming_clearance_m")?;
+    // The wrap ends past the outgoing direction, the wrap's way, but not so
+    // far round that the fingers come over the incoming cable (which leaves
+    // the peg toward -d): at least `clearance` from it at the orbit's radius.
     let out = unit_or(xy(&next) - xy(&peg), d);
     let mut turn = s * (d.x * out.y - d.y * out.x).atan2(d.dot(&out));
-    if turn <= 0.0 {
+    if turn < 0.0 {
         turn += 2.0 * std::f64::consts::PI;
     }
-    ctx.output("waypoint", waypoint)?;
-    ctx.output("tilt_pose", tilted)?;
-    ctx.output(
-        "sweep_center",
-        Vector3::new(start.translation.x, start.translation.y, 0.0),
-    )?;
-    ctx.output("sweep_rad", s * sweep)?;
-    ctx.output("peg_center", Vector3::new(peg.x, peg.y, 0.0))?;
-    ctx.output("wrap_rad", s * (turn + extra))?;
+    let limit = std::f64::consts::PI - (clearance / radius).clamp(0.0, 1.0).asin();
+    let end = (turn + extra).min(limit.max(turn));
+    let away = planar(heading(d) + s * end);
+    ctx.output("low_pose", low)?;
+    ctx.output("beside_pose", beside_pose)?;
+    ctx.output("peg_center", at(xy(&peg), 0.0))?;
+    ctx.output("cable_from", at(xy(&prev), 0.0))?;
+    ctx.output("away", at(away, 0.0))?;
     Ok(())
 }
 
@@ -320,7 +319,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     planner(
         lib,
         "PlanPivot",
-        "Plans the pivot primitive: the waypoint by the peg, the tilt, the sweep about the start and the wrap about the peg.",
+        "Plans the pivot primitive: down at the hand-off, beside the peg on the cable's side, and the wrap about the peg.",
         vec![
             PortSpec::input("fixture", P2, None, "The peg, in B."),
             PortSpec::input(
@@ -343,41 +342,46 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "TCP pose where the primitive starts (the hand-off), in B.",
             ),
             f(
-                "approach_m",
-                "0.03",
-                "Waypoint's distance past the peg along the incoming direction, m.",
+                "orbit_radius_m",
+                "0.035",
+                "Distance of the TCP from the peg's axis beside it and while wrapping, m.",
             ),
             f(
-                "side_offset_m",
-                "0.02",
-                "Waypoint's distance beside the peg, on the side the cable passes, m.",
-            ),
-            f("height_m", "0.03", "TCP height at the waypoint, m."),
-            f(
-                "tilt_rad",
-                "0.3",
-                "Backward tilt about the tool's y before descending, rad.",
-            ),
-            f(
-                "sweep_max_rad",
-                "0.8",
-                "Largest sweep about the start before the cable must meet the peg, rad.",
+                "orbit_height_m",
+                "0.004",
+                "TCP height while wrapping (the held cable under the cap), m.",
             ),
             f(
                 "wrap_extra_rad",
-                "0.3",
+                "0.4",
                 "Angle wrapped past the outgoing direction, rad.",
             ),
-            PortSpec::output("waypoint", Pose3, "TCP pose by the peg."),
-            PortSpec::output("tilt_pose", Pose3, "The waypoint, tilted back."),
-            PortSpec::output(
-                "sweep_center",
-                V3,
-                "Centre of the sweep (the start position), in B.",
+            f(
+                "incoming_clearance_m",
+                "0.016",
+                "Least distance of the TCP from the incoming cable where the wrap ends, m.",
             ),
-            PortSpec::output("sweep_rad", Float, "Signed sweep angle, rad."),
+            PortSpec::output(
+                "low_pose",
+                Pose3,
+                "The hand-off, down at the wrapping height.",
+            ),
+            PortSpec::output(
+                "beside_pose",
+                Pose3,
+                "TCP pose beside the peg, T's x along the cable.",
+            ),
             PortSpec::output("peg_center", V3, "The peg's axis, in B."),
-            PortSpec::output("wrap_rad", Float, "Signed wrap angle about the peg, rad."),
+            PortSpec::output(
+                "cable_from",
+                V3,
+                "Where the held cable comes from (the previous fixture), in B.",
+            ),
+            PortSpec::output(
+                "away",
+                V3,
+                "Unit direction from the peg where the wrap ends (the outgoing way, past it), in B.",
+            ),
         ],
         plan_pivot,
     );
