@@ -128,9 +128,9 @@
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force for a firm hold, N.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening to the sliding grip, N.</input_port>
       <input_port name="slide_width_m" type="double" default="0.005">Widest opening of the sliding grip, m.</input_port>
-      <input_port name="orbit_radius_m" type="double" default="0.035">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
-      <input_port name="orbit_height_m" type="double" default="0.004">TCP height while wrapping, m.</input_port>
-      <input_port name="wrap_extra_rad" type="double" default="0.4">Angle wrapped past the outgoing direction, rad.</input_port>
+      <input_port name="orbit_radius_m" type="double" default="0.04">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
+      <input_port name="orbit_height_m" type="double" default="0.0005">TCP height while wrapping, m.</input_port>
+      <input_port name="wrap_extra_rad" type="double" default="1.2">Angle wrapped past the outgoing direction, rad.</input_port>
       <input_port name="incoming_clearance_m" type="double" default="0.016">Least distance of the TCP from the incoming cable where the wrap ends, m.</input_port>
       <input_port name="lay_down_width_m" type="double" default="0.03">Finger opening that lays the wrapped cable down at the end (it stays between the fingers), m.</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.01">Speed going down at the hand-off, m/s.</input_port>
