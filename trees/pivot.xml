@@ -14,7 +14,7 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="pivot">
     <Sequence name="pivot">
-      <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" orbit_radius_m="{orbit_radius_m}" orbit_height_m="{orbit_height_m}" wrap_extra_rad="{wrap_extra_rad}" incoming_clearance_m="{incoming_clearance_m}" low_pose="{low_pose}" beside_pose="{beside_pose}" peg_center="{peg_center}" cable_from="{cable_from}" away="{away}"/>
+      <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" orbit_radius_m="{orbit_radius_m}" orbit_height_m="{orbit_height_m}" wrap_extra_rad="{wrap_extra_rad}" incoming_clearance_m="{incoming_clearance_m}" low_pose="{low_pose}" beside_pose="{beside_pose}" peg_center="{peg_center}" cable_from="{cable_from}" away="{away}" over_away="{over_away}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <MoveToPose name="down under the cap" target="{low_pose}" speed_m_per_s="{descend_speed_m_per_s}"/>
       <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
@@ -25,12 +25,16 @@
           <WrapAboutPeg name="round toward the peg" center="{peg_center}" cable_from="{cable_from}" until="{away}" wrap="{wrap}" speed_m_per_s="{wrap_speed_m_per_s}"/>
         </ForceFailure>
       </ReactiveFallback>
-      <WrapAboutPeg name="wrap about the peg" center="{peg_center}" cable_from="{cable_from}" until="{away}" wrap="{wrap}" speed_m_per_s="{wrap_speed_m_per_s}" tension_n="{wrap_tension_n}" radius_gain_m_per_s_per_n="{radius_gain_m_per_s_per_n}" min_radius_m="{min_radius_m}" max_radius_m="{max_radius_m}"/>
+      <WrapAboutPeg name="wrap about the peg" center="{peg_center}" cable_from="{cable_from}" until="{away}" wrap="{wrap}" speed_m_per_s="{wrap_speed_m_per_s}"/>
+      <CloseUntilGripForce name="grip to cross" force_n="{grip_force_n}"/>
+      <MoveLine name="up over the incoming cable" direction="0;0;1" distance_m="{cross_lift_m}" speed_m_per_s="{descend_speed_m_per_s}"/>
+      <WrapAboutPeg name="wrap over the incoming cable" center="{peg_center}" cable_from="{cable_from}" until="{over_away}" wrap="{wrap}" speed_m_per_s="{wrap_speed_m_per_s}" tension_n="{wrap_tension_n}" radius_gain_m_per_s_per_n="{radius_gain_m_per_s_per_n}" min_radius_m="{min_radius_m}" max_radius_m="{max_radius_m}"/>
+      <MoveLine name="down beyond it" direction="0;0;-1" distance_m="{cross_lift_m}" speed_m_per_s="{descend_speed_m_per_s}"/>
       <CloseUntilGripForce name="grip to check" force_n="{grip_force_n}"/>
       <ReactiveFallback name="pull until the wrap resists">
         <TensionAbove name="resists" threshold_n="{check_tension_n}"/>
         <ForceFailure>
-          <MoveLine name="pull away from the peg" direction="{away}" distance_m="{check_pull_m}" speed_m_per_s="{pull_speed_m_per_s}"/>
+          <MoveLine name="pull away from the peg" direction="{over_away}" distance_m="{check_pull_m}" speed_m_per_s="{pull_speed_m_per_s}"/>
         </ForceFailure>
       </ReactiveFallback>
       <GripperMoveTo name="lay the cable down" width_m="{lay_down_width_m}"/>
@@ -86,12 +90,13 @@
       <input_port name="orbit_radius_m" type="double" default="0.035">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
       <input_port name="orbit_height_m" type="double" default="0.004">TCP height while wrapping (the held cable under the cap), m.</input_port>
       <input_port name="wrap_extra_rad" type="double" default="0.4">Angle wrapped past the outgoing direction, rad.</input_port>
-      <input_port name="incoming_clearance_m" type="double" default="0.016">Least distance of the TCP from the incoming cable where the wrap ends, m.</input_port>
+      <input_port name="incoming_clearance_m" type="double" default="0.018">Least distance of the TCP from the incoming cable&apos;s centreline where the wrap ends, m.</input_port>
       <output_port name="low_pose" type="Pose3">The hand-off, down at the wrapping height.</output_port>
       <output_port name="beside_pose" type="Pose3">TCP pose beside the peg, T&apos;s x along the cable.</output_port>
       <output_port name="peg_center" type="Vector3">The peg&apos;s axis, in B.</output_port>
       <output_port name="cable_from" type="Vector3">Where the held cable comes from (the previous fixture), in B.</output_port>
-      <output_port name="away" type="Vector3">Unit direction from the peg where the wrap ends (the outgoing way, past it), in B.</output_port>
+      <output_port name="away" type="Vector3">Unit direction from the peg where the low wrap ends (past the outgoing way, short of the incoming cable), in B.</output_port>
+      <output_port name="over_away" type="Vector3">Unit direction from the peg where the wrap ends after crossing over the incoming cable, in B.</output_port>
     </Action>
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
@@ -131,14 +136,15 @@
       <input_port name="orbit_radius_m" type="double" default="0.04">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
       <input_port name="orbit_height_m" type="double" default="0.0005">TCP height while wrapping, m.</input_port>
       <input_port name="wrap_extra_rad" type="double" default="1.2">Angle wrapped past the outgoing direction, rad.</input_port>
-      <input_port name="incoming_clearance_m" type="double" default="0.016">Least distance of the TCP from the incoming cable where the wrap ends, m.</input_port>
-      <input_port name="lay_down_width_m" type="double" default="0.03">Finger opening that lays the wrapped cable down at the end (it stays between the fingers), m.</input_port>
+      <input_port name="incoming_clearance_m" type="double" default="0.018">Least distance of the TCP from the incoming cable&apos;s centreline where the wrap ends, m.</input_port>
+      <input_port name="lay_down_width_m" type="double" default="0.06">Finger opening that lays the wrapped cable down at the end (it stays between the fingers), m.</input_port>
+      <input_port name="cross_lift_m" type="double" default="0.008">How far the firmly gripped cable is raised to cross over the incoming cable, m.</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.01">Speed going down at the hand-off, m/s.</input_port>
       <input_port name="slide_speed_m_per_s" type="double" default="0.01">Speed of the slide beside the peg, m/s.</input_port>
       <input_port name="wrap_speed_m_per_s" type="double" default="0.01">TCP speed round the peg, m/s.</input_port>
       <input_port name="peg_tension_n" type="double" default="0.8">Tension that shows the cable against the shaft, N.</input_port>
-      <input_port name="wrap_tension_n" type="double" default="0.8">Tension the wrap&apos;s radius loop keeps, N.</input_port>
-      <input_port name="radius_gain_m_per_s_per_n" type="double" default="0">Radial speed per newton of tension error while wrapping, m/s/N.</input_port>
+      <input_port name="wrap_tension_n" type="double" default="1.0">Tension the radius loop keeps while the gripped cable winds over the incoming one, N.</input_port>
+      <input_port name="radius_gain_m_per_s_per_n" type="double" default="0.01">Radial speed per newton of tension error while wrapping, m/s/N.</input_port>
       <input_port name="min_radius_m" type="double" default="0.028">Smallest wrapping radius, m.</input_port>
       <input_port name="max_radius_m" type="double" default="0.045">Largest wrapping radius, m.</input_port>
       <input_port name="check_tension_n" type="double" default="0.8">Tension a checking pull must meet, N.</input_port>

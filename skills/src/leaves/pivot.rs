@@ -55,14 +55,28 @@ pub fn cable_heading_at_fingers(
     r: f64,
     s: f64,
 ) -> f64 {
+    cable_heading(from, peg, f, r, s, false).0
+}
+
+/// [`cable_heading_at_fingers`], and whether the cable is on the shaft; once
+/// `wrapped` it stays on it (the fingers going on round past the incoming
+/// cable do not unwind it).
+pub fn cable_heading(
+    from: Vector2<f64>,
+    peg: Vector2<f64>,
+    f: Vector2<f64>,
+    r: f64,
+    s: f64,
+    wrapped: bool,
+) -> (f64, bool) {
     let line = f - from;
     let len = line.norm().max(1e-9);
     let to_peg = peg - from;
     // The peg's distance to the line's left (counter-clockwise: the peg on
     // the cable's left), signed by the wrap.
     let side = s * (line.x * to_peg.y - line.y * to_peg.x) / len;
-    if side >= r {
-        return line.y.atan2(line.x);
+    if !wrapped && side >= r {
+        return (line.y.atan2(line.x), false);
     }
     let radial = f - peg;
     let d = radial.norm().max(r + 1e-6);
@@ -70,7 +84,7 @@ pub fn cable_heading_at_fingers(
     let back = (r / d).acos();
     let t = peg + r * Vector2::new((phi - s * back).cos(), (phi - s * back).sin());
     let dir = f - t;
-    dir.y.atan2(dir.x)
+    (dir.y.atan2(dir.x), true)
 }
 
 /// The `WrapAboutPeg` leaf (see the module).
@@ -89,6 +103,8 @@ struct WrapRun {
     angle: f64,
     omega: f64,
     settle_s: f64,
+    wrapped: bool,
+    heading: f64,
 }
 
 impl WrapAboutPeg {
@@ -134,6 +150,8 @@ impl WrapAboutPeg {
             angle,
             omega,
             settle_s: 0.0,
+            wrapped: false,
+            heading: crate::geometry::heading_of(&start),
         })
     }
 }
@@ -168,9 +186,20 @@ impl Leaf for WrapAboutPeg {
                 r.radius = (r.radius + rate * dt).clamp(min_r.min(max_r), max_r);
             }
             let f = r.center + r.radius * Vector2::new(r.phi.cos(), r.phi.sin());
-            let heading =
-                cable_heading_at_fingers(r.from, r.center, f, wrap_radius_m(), r.angle.signum());
-            let pose = tool_down_pose(Vector3::new(f.x, f.y, r.z), heading);
+            let (want, wrapped) = cable_heading(
+                r.from,
+                r.center,
+                f,
+                wrap_radius_m(),
+                r.angle.signum(),
+                r.wrapped,
+            );
+            r.wrapped = wrapped;
+            // Turn toward it no faster than the angular limit allows.
+            let max_turn = max_angular_speed() * dt;
+            let err = cablebt_core::frames::wrap_angle(want - r.heading);
+            r.heading += err.clamp(-max_turn, max_turn);
+            let pose = tool_down_pose(Vector3::new(f.x, f.y, r.z), r.heading);
             ctx.stream_tcp_in_board(&pose)?;
             ctx.set_detail(format!(
                 "turned {:.0} deg at radius {:.1} mm, tension {tension:.2} N",

@@ -135,14 +135,30 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     if turn < 0.0 {
         turn += 2.0 * std::f64::consts::PI;
     }
-    let limit = std::f64::consts::PI - (clearance / radius).clamp(0.0, 1.0).asin();
+    // The incoming cable runs tangent to the shaft, on the side it passes:
+    // coming round toward it the fingers are on the far side of the axis from
+    // it, past it on the near side.
+    let r = crate::leaves::pivot::wrap_radius_m();
+    let before = ((clearance - r) / radius).clamp(0.0, 1.0).asin();
+    let past = ((clearance + r) / radius).clamp(0.0, 1.0).asin();
+    let limit = std::f64::consts::PI - before;
     let end = (turn + extra).min(limit.max(turn));
     let away = planar(heading(d) + s * end);
+    // Where the wrap ends once the fingers have crossed over the incoming
+    // cable: past it by the same clearance, when the extra angle goes beyond
+    // the low wrap's end at all.
+    let over_end = if turn + extra > end {
+        (turn + extra).max(std::f64::consts::PI + past)
+    } else {
+        end
+    };
+    let over = planar(heading(d) + s * over_end);
     ctx.output("low_pose", low)?;
     ctx.output("beside_pose", beside_pose)?;
     ctx.output("peg_center", at(xy(&peg), 0.0))?;
     ctx.output("cable_from", at(xy(&prev), 0.0))?;
     ctx.output("away", at(away, 0.0))?;
+    ctx.output("over_away", at(over, 0.0))?;
     Ok(())
 }
 
@@ -358,8 +374,8 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             ),
             f(
                 "incoming_clearance_m",
-                "0.016",
-                "Least distance of the TCP from the incoming cable where the wrap ends, m.",
+                "0.018",
+                "Least distance of the TCP from the incoming cable's centreline where the wrap ends, m.",
             ),
             PortSpec::output(
                 "low_pose",
@@ -380,7 +396,12 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::output(
                 "away",
                 V3,
-                "Unit direction from the peg where the wrap ends (the outgoing way, past it), in B.",
+                "Unit direction from the peg where the low wrap ends (past the outgoing way, short of the incoming cable), in B.",
+            ),
+            PortSpec::output(
+                "over_away",
+                V3,
+                "Unit direction from the peg where the wrap ends after crossing over the incoming cable, in B.",
             ),
         ],
         plan_pivot,

@@ -34,16 +34,12 @@ struct World {
     slips_off: bool,
     /// The cable slips out of the fingers half way round after meeting the shaft.
     lose_cable_half_way: bool,
-    /// While the loose fingers go round the peg after meeting it, the cable
-    /// is felt this taut (the radius loop's input); 2 N by default.
-    wrap_tension_n: Option<f64>,
 }
 
 /// The pad: the cable anchored at the previous fixture; low by the peg and
 /// past its far side (less than 0.2 rad before the incoming direction, seen
 /// from the peg, the wrap's way `s`) the cable meets the shaft: the loose
-/// fingers feel it drag (2 N as it meets the shaft, then 2 N or the world's
-/// wrap tension). Once round, a firm
+/// fingers feel it drag (2 N). Once round, a firm
 /// grip feels 400 N/m of pull beyond 2 mm of slack outward from where it
 /// gripped, up to 1.1 N (the shaft holds the cable), unless it slipped off.
 fn script(mock: &MockRig, s: f64, w: World) -> Cable {
@@ -77,13 +73,7 @@ fn script(mock: &MockRig, s: f64, w: World) -> Cable {
             };
         } else {
             st.contact = true;
-            // Felt as it meets the shaft, then as the world has it.
-            let meeting = s * phi < -0.1;
-            st.shear_n.x = if meeting {
-                2.0
-            } else {
-                w.wrap_tension_n.unwrap_or(2.0)
-            };
+            st.shear_n.x = 2.0;
         }
     });
     cable
@@ -145,12 +135,13 @@ fn radius(p: &Isometry3<f64>) -> f64 {
     (p.translation.vector.xy() - PEG).norm()
 }
 
-/// Where the wrap ends, seen from the peg, rad from the incoming direction
-/// (+x): past the outgoing direction by the extra angle, but no nearer the
-/// incoming cable than the clearance (the shipped defaults: 1.2 rad, 16 mm at
-/// a 40 mm radius).
+/// Where the low wrap ends, seen from the peg, rad from the incoming
+/// direction (+x): past the outgoing direction by the extra angle, but no
+/// nearer the incoming cable (tangent to the shaft) than the clearance (the
+/// shipped defaults: 1.2 rad, 18 mm at a 40 mm radius).
 fn wrap_end_rad(turn: f64) -> f64 {
-    (turn + 1.2).min(PI - (0.016f64 / 0.04).asin())
+    let r = cablebt_skills::leaves::pivot::wrap_radius_m();
+    (turn + 1.2).min(PI - ((0.018 - r) / 0.04f64).asin())
 }
 
 #[test]
@@ -190,7 +181,8 @@ fn pivot_goes_down_slides_beside_finds_the_peg_wraps_ccw_and_checks_by_a_pull() 
         "felt the shaft {before_contact} rad round"
     );
     // ... then on round to past the outgoing direction (+y), at the orbit's
-    // radius (no loop gain shipped), T's x leaving the shaft tangentially.
+    // radius, T's x leaving the shaft tangentially; so short a turn needs no
+    // crossing over the incoming cable.
     let wrap = &activations(&mock, &trace, &def, "wrap about the peg")[0];
     assert!(wrap.iter().all(|p| p.translation.z == 0.0005));
     assert!(wrap.iter().all(|p| (radius(p) - 0.04).abs() < 1e-9));
@@ -216,8 +208,11 @@ fn pivot_goes_down_slides_beside_finds_the_peg_wraps_ccw_and_checks_by_a_pull() 
         pulled > 0.003 && pulled < 0.008,
         "pulled {pulled} m before it resisted"
     );
+    let over =
+        swept_about_peg(&activations(&mock, &trace, &def, "wrap over the incoming cable")[0]);
+    assert!(over.abs() < 1e-9, "no crossing: {over} rad");
     // Gripper: (already holding firmly) loosen to slide (let go, stop at the
-    // light force), grip to check, lay the cable down.
+    // light force), grip to cross (and so to check), lay the cable down.
     assert_eq!(
         gripper_calls(&mock),
         vec![
@@ -312,9 +307,9 @@ fn pivot_fails_when_the_cable_is_gone_from_the_fingers() {
     let (_mock, mut tree, def, status) = pivot("ccw", "0.30;0.40;0", w);
     assert_eq!(status, NodeStatus::Failure);
     let trace = tree.drain_trace();
-    // The grip that closes for the check finds no cable.
+    // The grip that closes to cross over the incoming cable finds none.
     assert!(
-        reached(&trace, &def, "grip to check", NodeStatus::Failure),
+        reached(&trace, &def, "grip to cross", NodeStatus::Failure),
         "{:?}",
         tree.failure_reason()
     );
@@ -327,32 +322,50 @@ fn pivot_fails_when_the_cable_is_gone_from_the_fingers() {
     assert!(tree.blackboard("end").is_none());
 }
 
-/// The wrap's radius is a closed loop on the felt tension: slack, the fingers
-/// move out from the peg (to the largest radius); too taut, in (to the least).
+/// A turn past the incoming cable: the low wrap stops short of it; the
+/// fingers grip, rise over it and go on round past it, the radius a closed
+/// loop on the felt tension (here the cable pulls 400 N/m beyond 2 mm of
+/// slack outward, so the 1 N target sits 4.5 mm out), and come down beyond it.
 #[test]
-fn pivot_keeps_the_tension_while_wrapping() {
-    for (tension, want) in [(0.0, 0.045), (2.0, 0.028)] {
-        let w = World {
-            wrap_tension_n: Some(tension),
-            ..World::default()
-        };
-        let (mock, mut tree, def, status) = pivot_with(
-            "ccw",
-            "0.30;0.40;0",
-            w,
-            &[("radius_gain_m_per_s_per_n", "0.01")],
-        );
-        let trace = tree.drain_trace();
-        let wrap = &activations(&mock, &trace, &def, "wrap about the peg")[0];
-        let end = radius(wrap.last().unwrap());
-        println!(
-            "tension {tension} N: the wrap ended {:.1} mm from the peg",
-            end * 1e3
-        );
-        assert!(
-            (end - want).abs() < 1e-6,
-            "felt {tension} N: ended at radius {end} m, wanted {want} ({status:?})"
-        );
-        assert_within_speed_limits(&mock);
-    }
+fn pivot_crosses_over_the_incoming_cable_keeping_the_tension() {
+    // The next fixture back up the way (the outgoing way 153 deg round).
+    let (mock, mut tree, def, status) = pivot("ccw", "0.20;0.30;0", World::default());
+    assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
+    let trace = tree.drain_trace();
+    let r = cablebt_skills::leaves::pivot::wrap_radius_m();
+    let low = activations(&mock, &trace, &def, "wrap about the peg")[0]
+        .last()
+        .copied()
+        .unwrap();
+    let angle = |p: &Isometry3<f64>| {
+        let v = p.translation.vector.xy() - PEG;
+        v.y.atan2(v.x)
+    };
+    let limit = PI - ((0.018 - r) / 0.04f64).asin();
+    assert!(
+        (angle(&low) - limit).abs() < 1e-6,
+        "low wrap ends at {}",
+        angle(&low)
+    );
+    let up = activations(&mock, &trace, &def, "up over the incoming cable")[0]
+        .last()
+        .copied()
+        .unwrap();
+    assert!((up.translation.z - 0.0085).abs() < 1e-9);
+    let over = &activations(&mock, &trace, &def, "wrap over the incoming cable")[0];
+    assert!(over.iter().all(|p| (p.translation.z - 0.0085).abs() < 1e-9));
+    let turn = (0.05f64).atan2(-0.10);
+    let want = (turn + 1.2).max(PI + ((0.018 + r) / 0.04f64).asin());
+    let end = over.last().unwrap();
+    let reached_rad = cablebt_core::frames::wrap_angle(angle(end) - want);
+    assert!(reached_rad.abs() < 0.01, "ended {reached_rad} rad off");
+    let grew = radius(end) - 0.04;
+    println!("the crossing moved out {:.2} mm to keep 1 N", grew * 1e3);
+    assert!((grew - 0.0045).abs() < 5e-4, "moved out {grew} m");
+    let down = activations(&mock, &trace, &def, "down beyond it")[0]
+        .last()
+        .copied()
+        .unwrap();
+    assert!((down.translation.z - 0.0005).abs() < 1e-9);
+    assert_within_speed_limits(&mock);
 }
