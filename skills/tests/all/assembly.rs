@@ -246,8 +246,8 @@ fn list_skills_reports_primitives_and_leaves_with_ports() {
 
 /// The whole assembled task on the cell-like mock (through the speed and
 /// workspace limits): it must move within the limits until the first tactile
-/// event the mock cannot produce (the cable touching the board at the first
-/// pivot), then fail there with a reason, not hang.
+/// event the mock cannot produce (the cable felt against the first pivot's
+/// peg), then fail there with a reason, not hang.
 #[test]
 fn the_assembled_task_runs_on_the_cell_like_mock_within_the_limits() {
     let nodes = NodeLibrary::standard();
@@ -259,14 +259,14 @@ fn the_assembled_task_runs_on_the_cell_like_mock_within_the_limits() {
     assert_eq!(status, NodeStatus::Failure);
     let reason = tree.failure_reason().unwrap();
     assert!(
-        reason.contains("find the board") || reason.contains("gave up"),
+        reason.contains("round until the peg is felt") || reason.contains("gave up"),
         "{reason}"
     );
     assert!(
         !reason.contains("SpeedLimit") && !reason.contains("OutOfWorkspace"),
         "{reason}"
     );
-    // It got as far as the first pivot's descent.
+    // It got as far as the first pivot's search for the peg.
     let pivot = def
         .nodes()
         .into_iter()

@@ -61,7 +61,7 @@ fn a_parameter_overrides_the_default_in_the_assembled_tree() {
     assert_eq!(port(&plain, "route[0] follow start", "grip_force_n"), None);
     let params = TreeParams::parse(
         "test.toml",
-        "[follow]\ngrip_force_n = 2.5\nmax_regrasps = 7\n[pivot]\ndescend_m = 1\n",
+        "[follow]\ngrip_force_n = 2.5\nmax_regrasps = 7\n[pivot]\ncheck_pull_m = 1\n",
     )
     .unwrap();
     let lib = lib.with_params(&params, ParamSet::Tactile).unwrap();
@@ -76,7 +76,7 @@ fn a_parameter_overrides_the_default_in_the_assembled_tree() {
     );
     // An integer for a double port is taken as the number.
     assert_eq!(
-        port(&def, "route[1] pivot peg-a", "descend_m"),
+        port(&def, "route[1] pivot peg-a", "check_pull_m"),
         Some("1".to_string())
     );
     // Instantiating one primitive applies the parameters too.
