@@ -6,7 +6,8 @@
 //! | [`arm`] | `MoveToPose`, `MoveLine`, `MoveArc`, `HybridForceMotion`, `SlideAlongCable`, `ReadTcpPose` |
 //! | [`gripper`] | `CloseUntilGripForce`, `OpenUntilGripForce`, `GripperMoveTo` |
 //! | [`tactile`] | `GripForceAbove`, `GripForceBelow`, `TensionAbove`, `TorqueSpike`, `ForceDrop`, `ContactLost`, `ContactCentred`, `TcpNear` |
-//! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanSlot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
+//! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
+//! | [`slot`] | `PlanSlot` |
 //! | [`baseline`] | `GripperGrasp`, `PlanBaselineFollow`, `PlanBaselinePivot`, `PlanBaselineSlot`, `PlanBaselineInsert` (the open-loop baseline) |
 
 use cablebt_hw::{Rig, TactileState};
@@ -21,6 +22,7 @@ pub mod arm;
 pub mod baseline;
 pub mod gripper;
 pub mod plan;
+pub mod slot;
 pub mod tactile;
 
 /// A leaf node's behaviour. One instance per node of a tree; it keeps whatever

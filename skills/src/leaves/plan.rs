@@ -6,7 +6,6 @@
 //! (tool facing down, T's x along the cable) or points in the board frame B.
 
 use cablebt_core::Pose2D;
-use cablebt_core::spec;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -144,22 +143,6 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     ctx.output("sweep_rad", s * sweep)?;
     ctx.output("peg_center", Vector3::new(peg.x, peg.y, 0.0))?;
     ctx.output("wrap_rad", s * (turn + extra))?;
-    Ok(())
-}
-
-fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
-    let slot: Pose2D = ctx.input("fixture")?;
-    let hover: f64 = ctx.input("hover_height_m")?;
-    let press: f64 = ctx.input("press_height_m")?;
-    let beyond: f64 = ctx.input("beyond_m")?;
-    let along = planar(slot.yaw);
-    // Hold the cable past the slot's far end, so lowering it lays the span
-    // coming from the previous fixture into the channel from the top.
-    let p = xy(&slot) + along * (spec::slot::HALF_LENGTH_M + beyond);
-    ctx.output("above", tool_down_pose(at(p, hover), slot.yaw))?;
-    ctx.output("down", tool_down_pose(at(p, press), slot.yaw))?;
-    ctx.output("wiggle_axis", at(left_normal(along), 0.0))?;
-    ctx.output("descend_m", (hover - press).max(0.0))?;
     Ok(())
 }
 
@@ -380,34 +363,6 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::output("wrap_rad", Float, "Signed wrap angle about the peg, rad."),
         ],
         plan_pivot,
-    );
-    planner(
-        lib,
-        "PlanSlot",
-        "Plans the slot primitive: the reference poses above and down past the slot along its axis, and the wiggle axis.",
-        vec![
-            PortSpec::input("fixture", P2, None, "The slot, in B."),
-            f(
-                "hover_height_m",
-                "0.045",
-                "TCP height above the slot before descending, m.",
-            ),
-            f(
-                "press_height_m",
-                "0.012",
-                "TCP height at the end of the descent, m.",
-            ),
-            f(
-                "beyond_m",
-                "0.03",
-                "Distance of the TCP past the slot's far end along its axis, m.",
-            ),
-            PortSpec::output("above", Pose3, "TCP pose above, aligned with the slot."),
-            PortSpec::output("down", Pose3, "TCP pose at the end of the descent."),
-            PortSpec::output("wiggle_axis", V3, "Horizontal axis across the slot, in B."),
-            PortSpec::output("descend_m", Float, "Length of the descent, m."),
-        ],
-        plan_slot,
     );
     planner(
         lib,
