@@ -12,9 +12,28 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="slot">
     <Sequence name="slot">
-      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" entry="{entry}" down="{down}" wiggle_axis="{wiggle_axis}"/>
+      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" low="{low}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" away="{away}" along="{along}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
-      <MoveToPose name="onto the slot's axis behind it" target="{entry}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <MoveToPose name="down to the board" target="{low}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
+      <MoveToPose name="slide aside" target="{aside}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <MoveToPose name="slide beside the slot" target="{beside}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <CloseUntilGripForce name="grip again" force_n="{grip_force_n}"/>
+      <ReactiveFallback name="pull the span taut">
+        <TensionAbove name="taut" threshold_n="{tension_n}"/>
+        <MoveLine name="pull away from the previous fixture" direction="{away}" distance_m="{pull_max_m}" speed_m_per_s="0.005"/>
+      </ReactiveFallback>
+      <MoveToPose name="up over the walls" target="{lifted}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <MoveToPose name="swing over the mouth" target="{mouth}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <ReactiveFallback name="lower onto the slot">
+        <TorqueSpike name="cable meets the walls" sign="any" threshold_nm="{torque_spike_nm}"/>
+        <MoveToPose name="down to the walls" target="{touch}" speed_m_per_s="0.01"/>
+      </ReactiveFallback>
+      <MoveToPose name="onto the slot's axis" target="{align}" speed_m_per_s="0.01"/>
+      <ReactiveFallback name="straighten along the axis">
+        <TensionAbove name="taut along the axis" threshold_n="{straighten_tension_n}"/>
+        <MoveLine name="pull along the axis" direction="{along}" distance_m="{pull_max_m}" speed_m_per_s="0.005"/>
+      </ReactiveFallback>
       <RetryUntilSuccessful name="descend, wiggling on torque" num_attempts="{max_wiggles}">
         <Fallback name="descend">
           <TcpNear name="at the bottom" target="{down}" tolerance_m="{bottom_tolerance_m}"/>
@@ -73,15 +92,27 @@
       <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
     </Action>
     <Action ID="PlanSlot">
-      <MetadataFields><Metadata description="Plans the slot primitive: the entry on the slot&apos;s axis behind its near end (at the hand-off&apos;s height, along the axis), the descent there and the wiggle axis across the slot."/></MetadataFields>
+      <MetadataFields><Metadata description="Plans the slot primitive: the slide along the cable on the board beside the slot, the lift and swing over the walls until the span from the previous fixture passes the slot&apos;s mouth, the touch, the alignment onto the axis past the far end, the descent and the wiggle axis."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The slot, in B.</input_port>
       <input_port name="prev_fixture" type="Pose2D">The previous fixture on the route, in B.</input_port>
       <input_port name="start_pose" type="Pose3">TCP pose where the primitive starts (the hand-off, the cable taut from the previous fixture), in B.</input_port>
-      <input_port name="entry_gap_m" type="double" default="0.025">Distance of the TCP before the slot&apos;s near end on its axis where the fingers hold the cable, m.</input_port>
+      <input_port name="side_m" type="double" default="0.032">Distance beside the slot&apos;s axis of the slide along the cable on the board, m.</input_port>
+      <input_port name="beyond_m" type="double" default="0.02">Distance of the TCP past the slot&apos;s far end, m.</input_port>
+      <input_port name="board_height_m" type="double" default="0.001">TCP height of the slide on the board, m.</input_port>
+      <input_port name="over_height_m" type="double" default="0.045">TCP height of the swing over the walls, m.</input_port>
+      <input_port name="touch_height_m" type="double" default="0.02">TCP height where the cable meets the walls&apos; tops past the far end, m.</input_port>
       <input_port name="press_height_m" type="double" default="0.006">TCP height at the end of the descent, m.</input_port>
-      <output_port name="entry" type="Pose3">TCP pose on the slot&apos;s axis before its near end, at the hand-off&apos;s height, along the axis.</output_port>
-      <output_port name="down" type="Pose3">TCP pose at the end of the descent, before the near end.</output_port>
+      <output_port name="low" type="Pose3">The hand-off lowered to the board.</output_port>
+      <output_port name="aside" type="Pose3">Beside the slot&apos;s axis, level with the hand-off, on the board.</output_port>
+      <output_port name="beside" type="Pose3">Beside the slot&apos;s far end, on the board.</output_port>
+      <output_port name="lifted" type="Pose3">Over the walls beside the far end, on the arc about the previous fixture.</output_port>
+      <output_port name="mouth" type="Pose3">Over the walls where the span from the previous fixture passes the middle of the slot&apos;s near end.</output_port>
+      <output_port name="touch" type="Pose3">The mouth pose lowered to the touch height.</output_port>
+      <output_port name="align" type="Pose3">Past the far end on the slot&apos;s axis at the touch height, along the axis.</output_port>
+      <output_port name="down" type="Pose3">Past the far end on the axis at the end of the descent.</output_port>
       <output_port name="wiggle_axis" type="Vector3">Horizontal axis across the slot, in B.</output_port>
+      <output_port name="along" type="Vector3">Unit direction of the slot&apos;s axis away from the previous fixture, in B.</output_port>
+      <output_port name="away" type="Vector3">Unit direction from the previous fixture to the pose beside the far end, in B (the pull that makes the span taut).</output_port>
     </Action>
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
@@ -91,6 +122,11 @@
       <MetadataFields><Metadata description="Succeeds when the measured TCP is within a distance of a target position."/></MetadataFields>
       <input_port name="target" type="Pose3">Target pose in B (position compared).</input_port>
       <input_port name="tolerance_m" type="double" default="0.003">Distance, m.</input_port>
+    </Condition>
+    <Condition ID="TensionAbove">
+      <MetadataFields><Metadata description="Succeeds while the shear along the cable (its tension, or a push along it) exceeds a threshold."/></MetadataFields>
+      <input_port name="threshold_n" type="double" default="0.8">Tension above the tare, N.</input_port>
+      <input_port name="offset_n" type="double" default="0">Tare subtracted first (from ReadTension), N.</input_port>
     </Condition>
     <Condition ID="TorqueSpike">
       <MetadataFields><Metadata description="Succeeds while the in-plane torque of the given sign, or its rate, exceeds a threshold."/></MetadataFields>
@@ -106,7 +142,11 @@
       <input_port name="start_pose" type="Pose3">TCP pose where the previous primitive ended, in B.</input_port>
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force for a firm hold, N.</input_port>
-      <input_port name="move_speed_m_per_s" type="double" default="0.01">Speed of the move onto the slot&apos;s axis behind it, m/s.</input_port>
+      <input_port name="tension_n" type="double" default="1.0">Tension that ends the pull making the span from the previous fixture taut, N.</input_port>
+      <input_port name="straighten_tension_n" type="double" default="2.0">Tension that ends the pull along the slot&apos;s axis straightening the span over it, N.</input_port>
+      <input_port name="pull_max_m" type="double" default="0.02">Longest pull, m.</input_port>
+      <input_port name="slide_width_m" type="double" default="0.005">Widest opening while sliding along the cable, m.</input_port>
+      <input_port name="move_speed_m_per_s" type="double" default="0.01">Speed of the slide and the moves over the walls, m/s.</input_port>
       <input_port name="bottom_tolerance_m" type="double" default="0.003">How close above the end of the descent the TCP counts as at the bottom, m.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
       <input_port name="torque_spike_nm" type="double" default="0.012">In-plane torque that means the cable hit a wall, N m.</input_port>

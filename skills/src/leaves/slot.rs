@@ -11,9 +11,9 @@
 use cablebt_core::{Pose2D, spec};
 use nalgebra::{Isometry3, Vector2};
 
-use crate::error::LeafError;
-use crate::geometry::{left_normal, planar, tool_down_pose};
 use crate::NodeCategory;
+use crate::error::LeafError;
+use crate::geometry::{heading_of, left_normal, planar, tool_down_pose, unit_or};
 use crate::leaves::LeafCtx;
 use crate::leaves::plan::{Plan, Planner, at, heading, xy};
 use crate::library::{NodeLibrary, NodeSpec};
@@ -34,20 +34,54 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let slot: Pose2D = ctx.input("fixture")?;
     let prev: Pose2D = ctx.input("prev_fixture")?;
     let start: Isometry3<f64> = ctx.input("start_pose")?;
-    let entry_gap: f64 = ctx.input("entry_gap_m")?;
+    let side_m: f64 = ctx.input("side_m")?;
+    let beyond: f64 = ctx.input("beyond_m")?;
+    let board_z: f64 = ctx.input("board_height_m")?;
+    let over_z: f64 = ctx.input("over_height_m")?;
+    let touch_z: f64 = ctx.input("touch_height_m")?;
     let press: f64 = ctx.input("press_height_m")?;
     let along = axis(&slot, &prev);
+    let left = left_normal(along);
     let yaw = heading(along);
-    // Behind the slot on its axis, far enough before the near end that the
-    // fingers clear the walls: the fingers hold the cable there along the
-    // axis, so the cable ahead of them runs into the channel. At the hand-off's
-    // height, so the move there neither climbs into the walls nor stretches
-    // the cable from the previous fixture.
-    let behind = xy(&slot) - along * (spec::slot::HALF_LENGTH_M + entry_gap);
-    let z = start.translation.z;
-    ctx.output("entry", tool_down_pose(at(behind, z), yaw))?;
-    ctx.output("down", tool_down_pose(at(behind, press), yaw))?;
-    ctx.output("wiggle_axis", at(left_normal(along), 0.0))?;
+    let half = spec::slot::HALF_LENGTH_M;
+    let centre = xy(&slot);
+    let anchor = xy(&prev);
+    let in_slot = |p: Vector2<f64>| Vector2::new((p - centre).dot(&along), (p - centre).dot(&left));
+    let from_slot = |x: f64, y: f64| centre + along * x + left * y;
+    // Slide along the cable on the board beside the slot, on the previous
+    // fixture's side, so the taut span from it passes clear of the walls.
+    let h = start.translation.vector.xy();
+    let side = if in_slot(anchor).y < 0.0 { -1.0 } else { 1.0 };
+    let hx = in_slot(h).x;
+    let aside = from_slot(hx, side * side_m);
+    let beside = from_slot(half + beyond, side * side_m);
+    // Lift over the walls on the arc about the previous fixture (the span's
+    // length kept), then swing on that arc until the span passes through the
+    // middle of the slot's mouth (its near end).
+    let reach = (beside - anchor).norm().max(1e-3);
+    let back = (beside - anchor) / reach;
+    let lifted = beside - back * ((over_z * over_z - board_z * board_z) / (2.0 * reach));
+    let radius = (lifted - anchor).norm();
+    let mouth_dir = unit_or(from_slot(-half, 0.0) - anchor, along);
+    let mouth = anchor + mouth_dir * radius;
+    let past = from_slot(half + beyond, 0.0);
+    ctx.output("low", tool_down_pose(at(h, board_z), heading_of(&start)))?;
+    ctx.output("aside", tool_down_pose(at(aside, board_z), yaw))?;
+    ctx.output("beside", tool_down_pose(at(beside, board_z), yaw))?;
+    ctx.output("lifted", tool_down_pose(at(lifted, over_z), yaw))?;
+    ctx.output(
+        "mouth",
+        tool_down_pose(at(mouth, over_z), heading(mouth_dir)),
+    )?;
+    ctx.output(
+        "touch",
+        tool_down_pose(at(mouth, touch_z), heading(mouth_dir)),
+    )?;
+    ctx.output("align", tool_down_pose(at(past, touch_z), yaw))?;
+    ctx.output("down", tool_down_pose(at(past, press), yaw))?;
+    ctx.output("wiggle_axis", at(left, 0.0))?;
+    ctx.output("away", at(back, 0.0))?;
+    ctx.output("along", at(along, 0.0))?;
     Ok(())
 }
 
@@ -58,7 +92,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     lib.add(NodeSpec::leaf(
         "PlanSlot",
         NodeCategory::Action,
-        "Plans the slot primitive: the entry on the slot's axis behind its near end (at the hand-off's height, along the axis), the descent there and the wiggle axis across the slot.",
+        "Plans the slot primitive: the slide along the cable on the board beside the slot, the lift and swing over the walls until the span from the previous fixture passes the slot's mouth, the touch, the alignment onto the axis past the far end, the descent and the wiggle axis.",
         vec![
             PortSpec::input("fixture", P2, None, "The slot, in B."),
             PortSpec::input(
@@ -74,26 +108,46 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "TCP pose where the primitive starts (the hand-off, the cable taut from the previous fixture), in B.",
             ),
             f(
-                "entry_gap_m",
-                "0.025",
-                "Distance of the TCP before the slot's near end on its axis where the fingers hold the cable, m.",
+                "side_m",
+                "0.032",
+                "Distance beside the slot's axis of the slide along the cable on the board, m.",
+            ),
+            f(
+                "beyond_m",
+                "0.02",
+                "Distance of the TCP past the slot's far end, m.",
+            ),
+            f(
+                "board_height_m",
+                "0.001",
+                "TCP height of the slide on the board, m.",
+            ),
+            f(
+                "over_height_m",
+                "0.045",
+                "TCP height of the swing over the walls, m.",
+            ),
+            f(
+                "touch_height_m",
+                "0.02",
+                "TCP height where the cable meets the walls' tops past the far end, m.",
             ),
             f(
                 "press_height_m",
                 "0.006",
                 "TCP height at the end of the descent, m.",
             ),
-            PortSpec::output(
-                "entry",
-                Pose3,
-                "TCP pose on the slot's axis before its near end, at the hand-off's height, along the axis.",
-            ),
-            PortSpec::output(
-                "down",
-                Pose3,
-                "TCP pose at the end of the descent, before the near end.",
-            ),
+            PortSpec::output("low", Pose3, "The hand-off lowered to the board."),
+            PortSpec::output("aside", Pose3, "Beside the slot's axis, level with the hand-off, on the board."),
+            PortSpec::output("beside", Pose3, "Beside the slot's far end, on the board."),
+            PortSpec::output("lifted", Pose3, "Over the walls beside the far end, on the arc about the previous fixture."),
+            PortSpec::output("mouth", Pose3, "Over the walls where the span from the previous fixture passes the middle of the slot's near end."),
+            PortSpec::output("touch", Pose3, "The mouth pose lowered to the touch height."),
+            PortSpec::output("align", Pose3, "Past the far end on the slot's axis at the touch height, along the axis."),
+            PortSpec::output("down", Pose3, "Past the far end on the axis at the end of the descent."),
             PortSpec::output("wiggle_axis", V3, "Horizontal axis across the slot, in B."),
+            PortSpec::output("along", V3, "Unit direction of the slot's axis away from the previous fixture, in B."),
+            PortSpec::output("away", V3, "Unit direction from the previous fixture to the pose beside the far end, in B (the pull that makes the span taut)."),
         ],
         move || Box::new(Planner { plan }),
     ));

@@ -1,6 +1,9 @@
-//! slot: above the slot along its axis, straight down; on an in-plane torque
-//! spike wiggle across the slot while descending until the torque clears, then
-//! straight down again; a bounded number of wiggles; let go.
+//! slot: down to the board, loosen and slide along the cable beside the slot
+//! to past its far end, grip, pull the span taut, lift over the walls, swing
+//! until the span passes the slot's mouth, lower onto the walls, onto the
+//! slot's axis past its far end, straighten, straight down; on an in-plane
+//! torque spike wiggle across the slot while descending until the torque
+//! clears, then straight down again; a bounded number of wiggles; let go.
 
 use cablebt_hw::mock::{GripperCommand, MockRig};
 use cablebt_hw::{ArmCall, GripperCall};
@@ -17,9 +20,10 @@ use crate::harness::{
 
 use ArmCall::{Stop, StreamPose};
 
-/// The slot at (0.30, 0.20) along B's x, the cable held from (0.25, 0.20, 5 cm).
-/// Below `wall_z` the cable presses on a wall (0.006 N m) until the wiggle has
-/// moved it `clear_m` sideways (never, if `None`).
+/// The slot at (0.30, 0.20) along B's x, the previous fixture at (0.15, 0.20),
+/// the cable held from (0.25, 0.20, 5 cm). Below `wall_z` the cable presses on
+/// a wall (0.02 N m), over the axis past the far end, until the wiggle has moved it `clear_m` sideways (never,
+/// if `None`).
 fn slot(
     wall_z: Option<f64>,
     clear_m: Option<f64>,
@@ -33,12 +37,14 @@ fn slot(
         let mut st = pad_from_gripper(g);
         let p = tcp_in_board(arm).translation.vector;
         let Some(wall_z) = wall_z else { return st };
+        // Over the slot's axis past its far end (not the slide beside it).
+        let over_axis = p.x > 0.33 && (p.y - 0.20).abs() < 0.005;
         let mut r = resolved.lock();
-        if p.z < wall_z && clear_m.is_some_and(|c| (p.y - 0.20).abs() > c) {
+        if over_axis && p.z < wall_z && clear_m.is_some_and(|c| (p.y - 0.20).abs() > c) {
             *r = true;
         }
-        if p.z < wall_z && !*r {
-            st.torque_nm = 0.006;
+        if over_axis && p.z < wall_z && !*r {
+            st.torque_nm = 0.02;
         }
         st
     });
@@ -52,66 +58,89 @@ fn slot(
     ports.push(("start_pose", start.as_str()));
     ports.extend_from_slice(extra);
     let (mut tree, def) = shipped(&mock, "slot", &ports);
-    let (status, _) = run(&mock, &mut tree, DT, 60.0);
+    let (status, _) = run(&mock, &mut tree, DT, 120.0);
     (mock, tree, def, status)
 }
 
-/// Where the TCP holds the cable: 3 cm past the slot's far end along its axis.
+/// Where the descent ends: 2 cm past the slot's far end on its axis.
 fn held_x() -> f64 {
-    0.30 + cablebt_core::spec::slot::HALF_LENGTH_M + 0.03
+    0.30 + cablebt_core::spec::slot::HALF_LENGTH_M + 0.02
 }
 
 #[test]
-fn slot_goes_straight_down_when_nothing_is_in_the_way() {
+fn slot_slides_beside_the_slot_swings_over_and_goes_straight_down() {
     let (mock, mut tree, def, status) = slot(None, None, &[]);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
-    assert_eq!(
-        arm_calls(&mock),
-        vec![StreamPose],
-        "above, then down, never stopped"
+    assert!(
+        arm_calls(&mock).iter().all(|c| *c == StreamPose),
+        "never stopped: {:?}",
+        arm_calls(&mock)
     );
     assert_eq!(
         gripper_calls(&mock),
-        vec![GripperCall::Release, GripperCall::Stop],
-        "already held firmly; let go once in the slot"
+        vec![
+            GripperCall::Release,
+            GripperCall::Stop,
+            GripperCall::Grasp,
+            GripperCall::Release,
+            GripperCall::Stop
+        ],
+        "already held firmly; loosen to slide, grip again, let go once in the slot"
     );
     let trace = tree.drain_trace();
-    let down = &activations(&mock, &trace, &def, "down into the slot")[0];
+    let slide = &activations(&mock, &trace, &def, "slide beside the slot")[0];
     assert!(
-        down.iter()
-            .all(|p| (p.translation.x - held_x()).abs() < 1e-9
-                && (p.translation.y - 0.20).abs() < 1e-9),
-        "straight down along the slot's axis"
+        slide
+            .iter()
+            .all(|p| (p.translation.z - 0.001).abs() < 1e-6 && p.translation.y > 0.2 + 0.03),
+        "the slide runs on the board, 3.2 cm beside the axis"
+    );
+    let last = slide.last().unwrap().translation.x;
+    assert!(
+        (last - held_x()).abs() < 1e-6,
+        "slid to {last} m, past the far end"
+    );
+    let swing = &activations(&mock, &trace, &def, "swing over the mouth")[0];
+    assert!(
+        swing.iter().all(|p| (p.translation.z - 0.045).abs() < 1e-6),
+        "the swing runs over the walls"
+    );
+    let mouth = swing.last().unwrap().translation.vector;
+    assert!(
+        (mouth.y - 0.20).abs() < 1e-6,
+        "the span passes the mouth's middle: {mouth}"
+    );
+    let down = &activations(&mock, &trace, &def, "down into the slot")[0];
+    let end = down.last().unwrap().translation.vector;
+    assert!(
+        (end - Vector3::new(held_x(), 0.20, 0.006)).norm() < 1e-6,
+        "down on the axis past the far end: {end}"
     );
     assert!(activations(&mock, &trace, &def, "wiggle down").is_empty());
     let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
         panic!("no end pose")
     };
-    assert!((end.translation.vector - Vector3::new(held_x(), 0.20, 0.012)).norm() < 1e-3);
+    assert!((end.translation.vector - Vector3::new(held_x(), 0.20, 0.006)).norm() < 1e-3);
     assert_within_speed_limits(&mock);
 }
 
-/// Below 3 cm the cable hits a wall until the wiggle has moved it 1.5 mm sideways.
+/// Below 1.5 cm the cable hits a wall until the wiggle has moved it 1.5 mm sideways.
 #[test]
 fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
-    let (mock, mut tree, def, status) = slot(Some(0.03), Some(0.0015), &[]);
+    let (mock, mut tree, def, status) = slot(Some(0.015), Some(0.0015), &[]);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
-    // above and down; stopped by the spike; wiggle down; stopped when it clears; down again.
+    let calls = arm_calls(&mock);
     assert_eq!(
-        arm_calls(&mock),
-        vec![StreamPose, Stop, StreamPose, Stop, StreamPose]
-    );
-    assert_eq!(
-        gripper_calls(&mock),
-        vec![GripperCall::Release, GripperCall::Stop],
-        "let go once in the slot"
+        calls.iter().filter(|c| **c == Stop).count(),
+        2,
+        "stopped by the spike, then when it clears: {calls:?}"
     );
     let trace = tree.drain_trace();
     let downs = activations(&mock, &trace, &def, "down into the slot");
     assert_eq!(downs.len(), 2);
     let hit = downs[0].last().unwrap().translation.z;
     assert!(
-        (0.0295..0.03).contains(&hit),
+        (0.0145..0.015).contains(&hit),
         "stopped at the wall, {hit} m"
     );
     let wiggle = &activations(&mock, &trace, &def, "wiggle down")[0];
@@ -123,10 +152,9 @@ fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
         (0.0015..=0.0021).contains(&side),
         "wiggled {side} m across the slot"
     );
+    let x0 = wiggle[0].translation.x;
     assert!(
-        wiggle
-            .iter()
-            .all(|p| (p.translation.x - held_x()).abs() < 1e-9),
+        wiggle.iter().all(|p| (p.translation.x - x0).abs() < 1e-9),
         "the wiggle is across the slot only"
     );
     assert!(
@@ -139,7 +167,7 @@ fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
         panic!("no end pose")
     };
     assert!(
-        (end.translation.vector - Vector3::new(held_x(), 0.20, 0.012)).norm() < 0.001,
+        (end.translation.vector - Vector3::new(held_x(), 0.20, 0.006)).norm() < 0.001,
         "{end}"
     );
     assert_within_speed_limits(&mock);
@@ -155,36 +183,36 @@ fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
     );
 }
 
-/// A wall the wiggle never clears: `max_wiggles` wiggles of at most 5 mm down
-/// each, then Failure with the count, still holding the cable.
+/// A wall the wiggle never clears, 2 cm up: `max_wiggles` wiggles of at most
+/// 5 mm down each (or the bottom, 3 mm above the end of the descent, reached),
+/// then Failure with the count, still holding the cable.
 #[test]
 fn slot_gives_up_after_max_wiggles_without_letting_go() {
-    let (mock, mut tree, def, status) = slot(Some(0.03), None, &[("max_wiggles", "3")]);
+    let (mock, mut tree, def, status) = slot(Some(0.0199), None, &[("max_wiggles", "2")]);
     assert_eq!(status, NodeStatus::Failure);
     let reason = tree.failure_reason().unwrap();
     assert!(
         reason.starts_with("RetryUntilSuccessful \"descend, wiggling on torque\"")
-            && reason.contains("gave up after 3 attempts"),
+            && reason.contains("gave up after 2 attempts"),
         "{reason}"
     );
     let trace = tree.drain_trace();
     let wiggles = activations(&mock, &trace, &def, "wiggle down");
-    assert_eq!(wiggles.len(), 3);
+    assert_eq!(wiggles.len(), 2);
     for w in &wiggles {
         let dz = w[0].translation.z - w.last().unwrap().translation.z;
         assert!(dz <= 0.005 + 1e-9 && dz > 0.0049, "wiggled {dz} m down");
     }
     assert_eq!(
         count_reached(&trace, &def, "wiggle down", NodeStatus::Success),
-        3,
+        2,
         "each wiggle ran its whole descent"
     );
-    assert!(
-        !gripper_commands(&mock)
-            .iter()
-            .any(|c| matches!(c, GripperCommand::Release { .. })),
-        "the cable is not let go"
-    );
+    let released_after_grip = gripper_commands(&mock)
+        .iter()
+        .skip_while(|c| !matches!(c, GripperCommand::Grasp { .. }))
+        .any(|c| matches!(c, GripperCommand::Release { .. }));
+    assert!(!released_after_grip, "the cable is not let go");
     assert!(tree.blackboard("end").is_none());
 }
 
@@ -192,7 +220,9 @@ fn slot_gives_up_after_max_wiggles_without_letting_go() {
 /// the walls resist) before release; a bounded redo when it is not". Here the
 /// cable reaches the bottom but lies on the slot's rim: a tug across the slot
 /// meets no wall torque, so the slot must not let go. Today it releases at the
-/// bottom of the descent unchecked.
+/// bottom of the descent unchecked (the perception's in-plane torque wanders
+/// by about 0.004 N m at rest and the gel barely sees loads along T's y, so no
+/// seated check has been found that the simulated pad shows).
 #[test]
 #[ignore = "not yet in the tree: no seated check (a lateral tug the walls resist) before release, no redo"]
 fn slot_checks_the_cable_is_seated_before_letting_go() {
@@ -264,21 +294,16 @@ fn slot_retensions_a_slack_cable_before_descending() {
 }
 
 /// The issue: "plan the entry line from the slot's pose and the previous
-/// fixture, bring the cable there by following it". Today the slot carries the
-/// held cable to the entry pose in one move, without following it (no loosen
-/// and regrip on the way).
+/// fixture, bring the cable there by following it": the fingers loosen and
+/// slide along the cable on the board, then grip again, before the swing that
+/// brings the span onto the entry line (through the slot's mouth).
 #[test]
-#[ignore = "not yet in the tree: the slot does not follow the cable to its entry line"]
 fn slot_follows_the_cable_to_its_entry_line() {
     let (mock, mut tree, def, status) = slot(None, None, &[]);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
     let trace = tree.drain_trace();
-    let t_above = crate::harness::times_reached(
-        &trace,
-        &def,
-        "above the slot, along its axis",
-        NodeStatus::Running,
-    )[0];
+    let t_above =
+        crate::harness::times_reached(&trace, &def, "swing over the mouth", NodeStatus::Running)[0];
     let before: Vec<GripperCall> = mock
         .gripper
         .commands()
