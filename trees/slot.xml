@@ -12,11 +12,12 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="slot">
     <Sequence name="slot">
-      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" low="{low}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" away="{away}" along="{along}"/>
+      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" away="{away}" along="{along}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
-      <MoveToPose name="down to the board" target="{low}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <MoveToPose name="swing aside" target="{aside}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <MoveToPose name="down toward the board" target="{low}" speed_m_per_s="{move_speed_m_per_s}"/>
       <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
-      <MoveToPose name="slide aside" target="{aside}" speed_m_per_s="{move_speed_m_per_s}"/>
+      <MoveToPose name="fingertips to the board" target="{ground}" speed_m_per_s="0.005"/>
       <MoveToPose name="slide beside the slot" target="{beside}" speed_m_per_s="{move_speed_m_per_s}"/>
       <CloseUntilGripForce name="grip again" force_n="{grip_force_n}"/>
       <ReactiveFallback name="pull the span taut">
@@ -99,11 +100,13 @@
       <input_port name="side_m" type="double" default="0.032">Distance beside the slot&apos;s axis of the slide along the cable on the board, m.</input_port>
       <input_port name="beyond_m" type="double" default="0.02">Distance of the TCP past the slot&apos;s far end, m.</input_port>
       <input_port name="board_height_m" type="double" default="0.001">TCP height of the slide on the board, m.</input_port>
+      <input_port name="lower_height_m" type="double" default="0.006">TCP height the firmly held cable is lowered to before loosening, m.</input_port>
       <input_port name="over_height_m" type="double" default="0.045">TCP height of the swing over the walls, m.</input_port>
       <input_port name="touch_height_m" type="double" default="0.02">TCP height where the cable meets the walls&apos; tops past the far end, m.</input_port>
       <input_port name="press_height_m" type="double" default="0.006">TCP height at the end of the descent, m.</input_port>
-      <output_port name="low" type="Pose3">The hand-off lowered to the board.</output_port>
-      <output_port name="aside" type="Pose3">Beside the slot&apos;s axis, level with the hand-off, on the board.</output_port>
+      <output_port name="aside" type="Pose3">Beside the slot&apos;s axis at the hand-off&apos;s height and distance from the previous fixture, along the axis.</output_port>
+      <output_port name="low" type="Pose3">The pose aside lowered to the lower height.</output_port>
+      <output_port name="ground" type="Pose3">The pose aside lowered to the board.</output_port>
       <output_port name="beside" type="Pose3">Beside the slot&apos;s far end, on the board.</output_port>
       <output_port name="lifted" type="Pose3">Over the walls beside the far end, on the arc about the previous fixture.</output_port>
       <output_port name="mouth" type="Pose3">Over the walls where the span from the previous fixture passes the middle of the slot&apos;s near end.</output_port>

@@ -13,7 +13,7 @@ use nalgebra::{Isometry3, Vector2};
 
 use crate::NodeCategory;
 use crate::error::LeafError;
-use crate::geometry::{heading_of, left_normal, planar, tool_down_pose, unit_or};
+use crate::geometry::{left_normal, planar, tool_down_pose, unit_or};
 use crate::leaves::LeafCtx;
 use crate::leaves::plan::{Plan, Planner, at, heading, xy};
 use crate::library::{NodeLibrary, NodeSpec};
@@ -37,6 +37,7 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let side_m: f64 = ctx.input("side_m")?;
     let beyond: f64 = ctx.input("beyond_m")?;
     let board_z: f64 = ctx.input("board_height_m")?;
+    let lower_z: f64 = ctx.input("lower_height_m")?;
     let over_z: f64 = ctx.input("over_height_m")?;
     let touch_z: f64 = ctx.input("touch_height_m")?;
     let press: f64 = ctx.input("press_height_m")?;
@@ -51,9 +52,14 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     // Slide along the cable on the board beside the slot, on the previous
     // fixture's side, so the taut span from it passes clear of the walls.
     let h = start.translation.vector.xy();
-    let side = if in_slot(anchor).y < 0.0 { -1.0 } else { 1.0 };
-    let hx = in_slot(h).x;
-    let aside = from_slot(hx, side * side_m);
+    let a = in_slot(anchor);
+    let side = if a.y < 0.0 { -1.0 } else { 1.0 };
+    // Swing the held span about the previous fixture (its length kept) until
+    // the fingers are beside the slot's axis.
+    let r = (h - anchor).norm();
+    let dy = side * side_m - a.y;
+    let ax = a.x + (r * r - dy * dy).max(0.0).sqrt();
+    let aside = from_slot(ax, side * side_m);
     let beside = from_slot(half + beyond, side * side_m);
     // Lift over the walls on the arc about the previous fixture (the span's
     // length kept), then swing on that arc until the span passes through the
@@ -65,8 +71,12 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let mouth_dir = unit_or(from_slot(-half, 0.0) - anchor, along);
     let mouth = anchor + mouth_dir * radius;
     let past = from_slot(half + beyond, 0.0);
-    ctx.output("low", tool_down_pose(at(h, board_z), heading_of(&start)))?;
-    ctx.output("aside", tool_down_pose(at(aside, board_z), yaw))?;
+    // Held firmly, the cable sits up in the pad: the fingers stop short of
+    // pressing it into the board, loosen, then go down round it.
+    let hz = start.translation.z;
+    ctx.output("aside", tool_down_pose(at(aside, hz), yaw))?;
+    ctx.output("low", tool_down_pose(at(aside, lower_z), yaw))?;
+    ctx.output("ground", tool_down_pose(at(aside, board_z), yaw))?;
     ctx.output("beside", tool_down_pose(at(beside, board_z), yaw))?;
     ctx.output("lifted", tool_down_pose(at(lifted, over_z), yaw))?;
     ctx.output(
@@ -123,6 +133,11 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "TCP height of the slide on the board, m.",
             ),
             f(
+                "lower_height_m",
+                "0.006",
+                "TCP height the firmly held cable is lowered to before loosening, m.",
+            ),
+            f(
                 "over_height_m",
                 "0.045",
                 "TCP height of the swing over the walls, m.",
@@ -137,8 +152,9 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "0.006",
                 "TCP height at the end of the descent, m.",
             ),
-            PortSpec::output("low", Pose3, "The hand-off lowered to the board."),
-            PortSpec::output("aside", Pose3, "Beside the slot's axis, level with the hand-off, on the board."),
+            PortSpec::output("aside", Pose3, "Beside the slot's axis at the hand-off's height and distance from the previous fixture, along the axis."),
+            PortSpec::output("low", Pose3, "The pose aside lowered to the lower height."),
+            PortSpec::output("ground", Pose3, "The pose aside lowered to the board."),
             PortSpec::output("beside", Pose3, "Beside the slot's far end, on the board."),
             PortSpec::output("lifted", Pose3, "Over the walls beside the far end, on the arc about the previous fixture."),
             PortSpec::output("mouth", Pose3, "Over the walls where the span from the previous fixture passes the middle of the slot's near end."),
