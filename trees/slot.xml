@@ -1,13 +1,18 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Weaving through a slot (paper, Method, "Weaving through slots"): the fingers bring the
-  held cable onto the slot's axis behind its near end (T's x along the axis, so the cable
-  ahead of them runs over the channel) and move down; a sudden in-plane torque means the
-  cable ahead hit a wall, so the robot wiggles horizontally (across the slot) while moving
-  down until the torque clears, then descends straight again. Each wiggle is one retry;
-  the number is bounded. The fingers cannot enter the channel nor pass below the walls'
-  tops, and a loosened grasp does not slide along the cable above the board (it slips out
-  under the fingertips), so they stay behind the slot.
+  Weaving through a slot (paper, Method, "Weaving through slots"). The fingers cannot
+  enter the 4.6 mm channel nor pass below the walls' tops, and a loosened grasp slides
+  along the cable only on the board (above it the cable slips out under the fingertips),
+  so the held span from the previous fixture is what goes into the channel: swing it
+  aside about the previous fixture, lower, loosen and slide along the cable on the board
+  beside the slot to past its far end (following it: the cable passes through the
+  fingers), grip, pull the span taut, lift over the walls and swing until the span passes
+  the middle of the slot's mouth (the entry line from the previous fixture through the
+  near end), lower onto the walls, move onto the slot's axis past its far end, pull it
+  straight along the axis, and move down. A sudden in-plane torque means the cable hit a
+  wall, so the robot wiggles horizontally (across the slot) while moving down until the
+  torque clears, then descends straight again. Each wiggle is one retry; the number is
+  bounded. Not yet here: the seated check before release and its redo.
 -->
 <root BTCPP_format="4">
   <BehaviorTree ID="slot">
@@ -138,7 +143,7 @@
       <input_port name="sign" type="std::string" default="any">ccw (positive on screen), cw, or any.</input_port>
     </Condition>
     <SubTree ID="slot">
-      <MetadataFields><Metadata description="Weaving: onto the slot&apos;s axis behind it, down; on an in-plane torque spike wiggle across the slot while moving down until the torque clears."/></MetadataFields>
+      <MetadataFields><Metadata description="Weaving: slide beside the slot on the board, swing the taut span over the walls through the slot&apos;s mouth, onto its axis past the far end, down; on an in-plane torque spike wiggle across the slot while moving down until the torque clears."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The slot's pose in B.</input_port>
       <input_port name="prev_fixture" type="Pose2D">The previous fixture's pose in B.</input_port>
       <input_port name="next_fixture" type="Pose2D">The next fixture's pose in B.</input_port>

@@ -1,12 +1,15 @@
-//! The slot primitive's planning leaf, `PlanSlot`: the entry on the slot's
-//! axis behind it, the descent there and the wiggle axis across it.
+//! The slot primitive's planning leaf, `PlanSlot`: the swing aside, the slide
+//! on the board beside the slot, the lift and swing over the walls through the
+//! slot's mouth, the alignment onto its axis past the far end, the descent and
+//! the wiggle axis.
 //!
 //! The fingers (8 mm a side of the cable) cannot enter the 4.6 mm channel nor
-//! pass below its walls' tops, and a loosened grasp does not slide along the
-//! cable above the board (the cable slips out under the fingertips), so the
-//! fingers hold the cable behind the slot: on its axis before the near end,
-//! T's x along the axis, so the cable ahead of them runs over the channel, and
-//! go down there; the cable ahead is laid into the channel from its mouth.
+//! pass below its walls' tops, and a loosened grasp slides along the cable only
+//! on the board (above it the cable slips out under the fingertips), so the
+//! span from the previous fixture is laid in: the fingers slide along the cable
+//! on the board beside the slot to past its far end, lift it over the walls and
+//! swing until the taut span passes the middle of the slot's near end (the
+//! entry line from the previous fixture), then move onto the axis and down.
 
 use cablebt_core::{Pose2D, spec};
 use nalgebra::{Isometry3, Vector2};
