@@ -299,6 +299,7 @@ impl NodeLibrary {
         crate::leaves::tactile::register(&mut lib);
         crate::leaves::plan::register(&mut lib);
         crate::leaves::pivot::register(&mut lib);
+        crate::leaves::slot::register(&mut lib);
         crate::leaves::baseline::register(&mut lib);
         lib
     }

@@ -7,7 +7,8 @@
 //! | [`gripper`] | `CloseUntilGripForce`, `OpenUntilGripForce`, `GripperMoveTo` |
 //! | [`tactile`] | `GripForceAbove`, `GripForceBelow`, `TensionAbove`, `TorqueSpike`, `ForceDrop`, `ContactLost`, `ContactCentred`, `TcpNear` |
 //! | [`pivot`] | `WrapAboutPeg` |
-//! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanSlot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
+//! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
+//! | [`slot`] | `PlanSlot` |
 //! | [`baseline`] | `GripperGrasp`, `PlanBaselineFollow`, `PlanBaselinePivot`, `PlanBaselineSlot`, `PlanBaselineInsert` (the open-loop baseline) |
 
 use cablebt_hw::{Rig, TactileState};
@@ -23,6 +24,7 @@ pub mod baseline;
 pub mod gripper;
 pub mod pivot;
 pub mod plan;
+pub mod slot;
 pub mod tactile;
 
 /// A leaf node's behaviour. One instance per node of a tree; it keeps whatever
