@@ -1,25 +1,35 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Connector insertion (paper, Method, "Connector insertion"): follow the cable and grasp
-  it near the connector; move above the socket and down until GelSight shows a force
-  along the cable (the plug touched the housing); then, in hybrid force-position control,
-  rotate about the normal keeping the normal force until the force along the cable drops
-  suddenly with a strong torque (the plug fell into the receptacle); then push down. If an
-  attempt fails, retreat and start again from a point re-sampled near the socket; the
-  sampler's seed comes from the blackboard, so a run repeats exactly.
+  Connector insertion (paper, Method, "Connector insertion"). The plug lies on the board at
+  the free end of its cable, far beyond the fingers of the hand-off: let go of the cable,
+  look for the plug with the overhead camera (registered on the socket's housing) and grasp
+  it across the overmould a known distance behind its centre; lift it and turn it to point
+  down above the socket. Then attempts from a start point re-sampled near the socket (the
+  centre first): down until GelSight feels a force along the plug (the tip touched the
+  housing); in hybrid force-position control keep the downward force while the tool spirals
+  about the contact until the plug falls in (the force along the cable drops suddenly with a
+  strong torque, or the tool sinks); push in and check the depth reached from the contact.
+  The plug is keyed: a stop about 1 mm in means it is the wrong way round, so withdraw and
+  turn it half a turn about its axis before the next attempt; any other failure retreats.
 -->
 <root BTCPP_format="4">
   <BehaviorTree ID="insert">
     <Sequence name="insert">
-      <PlanInsert fixture="{fixture}" pregrasp="{pregrasp}" above="{above}" descend_m="{descend_m}"/>
-      <SubTree ID="follow_to" name="follow to the connector" target="{pregrasp}" _autoremap="true"/>
-      <CloseUntilGripForce name="grasp near the connector" force_n="{grip_force_n}"/>
-      <MoveToPose name="above the socket" target="{above}"/>
+      <PlanInsert fixture="{fixture}" grasp_back_m="{grasp_back_m}" grasp_height_m="{plug_grasp_height_m}" hover_m="{hover_m}" descend_margin_m="{descend_margin_m}" straight_in_m="{straight_in_m}" above="{above}" tip_in_tool="{tip_in_tool}" descend_m="{descend_m}" park="{park}" in_depth_m="{in_depth_m}"/>
+      <GripperMoveTo name="let go of the cable" width_m="{open_width_m}"/>
+      <MoveLine name="up off the cable" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
+      <MoveToPose name="clear of the camera" target="{park}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
+      <LocatePlug name="find the plug" fixture="{fixture}" grasp_back_m="{grasp_back_m}" grasp_height_m="{plug_grasp_height_m}" approach_height_m="{lift_m}" grasp="{plug_grasp}" above="{plug_above}"/>
+      <MoveToPose name="above the plug" target="{plug_above}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
+      <MoveToPose name="down to the plug" target="{plug_grasp}" speed_m_per_s="0.02"/>
+      <CloseUntilGripForce name="grasp the overmould" force_n="{grip_force_n}"/>
+      <MoveLine name="lift the plug" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
+      <MoveToPose name="plug down above the socket" target="{above}" speed_m_per_s="0.05" angular_speed_rad_per_s="0.45"/>
       <RetryUntilSuccessful name="attempts, re-sampling the start" num_attempts="{max_attempts}">
         <Sequence name="attempt">
           <SampleNearPoint name="start point" center="{above}" radius_m="{resample_radius_m}" seed="{seed}" sample="{attempt_start}"/>
-          <MoveToPose name="to the start point" target="{attempt_start}"/>
-          <Fallback name="insert or retreat">
+          <MoveToPose name="to the start point" target="{attempt_start}" angular_speed_rad_per_s="0.45"/>
+          <Fallback name="insert, turn or retreat">
             <Sequence name="explore and push">
               <ReactiveFallback name="down until contact">
                 <TensionAbove name="force along the cable" threshold_n="{contact_force_n}"/>
@@ -27,26 +37,43 @@
                   <MoveLine name="down" direction="0;0;-1" distance_m="{descend_m}" speed_m_per_s="0.01"/>
                 </ForceFailure>
               </ReactiveFallback>
+              <ReadTcpPose name="contact" pose="{contact_pose}"/>
+              <Fallback name="straight in, or explore and push">
+              <DepthReached name="went straight in" reference="{attempt_start}" depth_m="{in_depth_m}"/>
+              <Sequence name="explore and push in">
               <ReactiveFallback name="rotary exploration">
                 <Sequence name="fell in">
                   <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
                   <TorqueSpike name="strong torque" sign="any" threshold_nm="{fell_in_torque_nm}"/>
                 </Sequence>
+                <DepthReached name="sank in" reference="{contact_pose}" depth_m="{fell_in_depth_m}"/>
                 <ForceFailure>
-                  <HybridForceMotion name="rotate keeping the normal force" force_n="{press_force_n}" duration_s="{explore_s}"/>
+                  <SpiralForceSearch name="spiral keeping the normal force" force_n="{press_force_n}" pitch_m="{spiral_pitch_m}" max_radius_m="{spiral_radius_m}" speed_m_per_s="{spiral_speed_m_per_s}" duration_s="{explore_s}"/>
                 </ForceFailure>
               </ReactiveFallback>
-              <Timeout name="push limit" msec="3000">
-                <MoveLine name="push down" direction="0;0;-1" distance_m="{push_m}" speed_m_per_s="0.005"/>
-              </Timeout>
+              <ReactiveFallback name="push in">
+                <DepthReached name="deep enough" reference="{contact_pose}" depth_m="{insert_depth_m}"/>
+                <ForceFailure>
+                  <SpiralForceSearch name="push" force_n="{push_force_n}" max_radius_m="0" duration_s="{push_s}"/>
+                </ForceFailure>
+              </ReactiveFallback>
+              </Sequence>
+              </Fallback>
             </Sequence>
             <ForceFailure>
-              <MoveLine name="retreat" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
+              <Fallback name="withdraw">
+                <Sequence name="stopped on the key: wrong way round">
+                  <DepthReached name="stopped about 1 mm in" reference="{contact_pose}" depth_m="{key_stop_depth_m}"/>
+                  <MoveLine name="withdraw" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
+                  <TurnHalfAbout name="turn the plug half a turn" pose="{above}" pivot_in_tool="{tip_in_tool}" turned="{above}"/>
+                </Sequence>
+                <MoveLine name="retreat" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
+              </Fallback>
             </ForceFailure>
           </Fallback>
         </Sequence>
       </RetryUntilSuccessful>
-      <OpenUntilGripForce name="release the plug" force_n="{release_force_n}"/>
+      <OpenUntilGripForce name="release the plug" force_n="{release_force_n}" max_width_m="{open_width_m}"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
@@ -59,18 +86,28 @@
       <input_port name="grasp_force_n" type="double" default="5.0">Force limit of the gripper&apos;s grasp, N (5 to 80).</input_port>
       <input_port name="settle_s" type="double" default="0.2">How long to wait for the tactile force once the gripper holds, s.</input_port>
     </Action>
+    <Condition ID="DepthReached">
+      <MetadataFields><Metadata description="Succeeds while the measured TCP is at least a depth below a reference pose."/></MetadataFields>
+      <input_port name="reference" type="Pose3">The reference pose, in B.</input_port>
+      <input_port name="depth_m" type="double" default="0.001">Depth below the reference, m.</input_port>
+    </Condition>
     <Condition ID="ForceDrop">
       <MetadataFields><Metadata description="Succeeds while the force along the cable is falling faster than a rate (a sudden drop)."/></MetadataFields>
       <input_port name="rate_n_per_s" type="double" default="5.0">Rate of fall, N/s.</input_port>
     </Condition>
-    <Action ID="HybridForceMotion">
-      <MetadataFields><Metadata description="Presses down along B&apos;s z with a force while the other axes spiral about the start and the tool yaws back and forth."/></MetadataFields>
-      <input_port name="force_n" type="double" default="2.0">Force the tool exerts downward, N.</input_port>
-      <input_port name="circle_radius_m" type="double" default="0.002">Radius the spiral grows to in its first period, m.</input_port>
-      <input_port name="yaw_amplitude_rad" type="double" default="0.3">Amplitude of the yaw swing about the vertical, rad.</input_port>
-      <input_port name="period_s" type="double" default="2.0">Period of spiral and swing, s (lengthened to keep under the speed limits).</input_port>
-      <input_port name="duration_s" type="double" default="6.0">How long to explore before succeeding, s.</input_port>
-      <input_port name="compliant_speed_m_per_s" type="double" default="0.01">Speed limit along the compliant axis, m/s.</input_port>
+    <Action ID="GripperMoveTo">
+      <MetadataFields><Metadata description="Moves the fingers to a width."/></MetadataFields>
+      <input_port name="width_m" type="double">Opening between the fingers, m.</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.05">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+    </Action>
+    <Action ID="LocatePlug">
+      <MetadataFields><Metadata description="Finds the plug with the overhead camera (registered on the socket&apos;s housing) and plans a grasp across its overmould."/></MetadataFields>
+      <input_port name="fixture" type="Pose2D">The socket, in B (the cloud is registered on its housing).</input_port>
+      <input_port name="grasp_back_m" type="double" default="0.013">TCP behind the overmould&apos;s centre along the plug&apos;s axis, m.</input_port>
+      <input_port name="grasp_height_m" type="double" default="0.001">TCP height at the grasp, m.</input_port>
+      <input_port name="approach_height_m" type="double" default="0.05">TCP height above the grasp before descending, m.</input_port>
+      <output_port name="grasp" type="Pose3">TCP pose of the grasp, T&apos;s x along the plug toward its tip.</output_port>
+      <output_port name="above" type="Pose3">TCP pose above the grasp.</output_port>
     </Action>
     <Action ID="MoveLine">
       <MetadataFields><Metadata description="Moves the TCP along a straight line from where it is, optionally wiggling sideways."/></MetadataFields>
@@ -98,14 +135,21 @@
       <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
     </Action>
     <Action ID="PlanInsert">
-      <MetadataFields><Metadata description="Plans the insertion primitive: the grasp near the connector and the pose above the socket."/></MetadataFields>
+      <MetadataFields><Metadata description="Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket, in B.</input_port>
-      <input_port name="approach_m" type="double" default="0.05">Where to grasp the cable, before the socket along its -x, m.</input_port>
-      <input_port name="grasp_height_m" type="double" default="0.006">TCP height at the grasp, m.</input_port>
-      <input_port name="hover_height_m" type="double" default="0.06">TCP height above the socket before descending, m.</input_port>
-      <output_port name="pregrasp" type="Pose3">TCP pose at the grasp near the connector.</output_port>
-      <output_port name="above" type="Pose3">TCP pose above the socket.</output_port>
+      <input_port name="grasp_back_m" type="double" default="0.013">TCP behind the overmould&apos;s centre at the grasp, m.</input_port>
+      <input_port name="grasp_height_m" type="double" default="0.001">TCP height at the plug&apos;s grasp, m.</input_port>
+      <input_port name="hover_m" type="double" default="0.02">Plug tip&apos;s height above the housing&apos;s top before descending, m.</input_port>
+      <input_port name="descend_margin_m" type="double" default="0.006">How far below the housing&apos;s top the descent may go, m.</input_port>
+      <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>
+      <input_port name="park_x_m" type="double" default="0.30">Where the TCP waits while the camera looks: x in B, m.</input_port>
+      <input_port name="park_y_m" type="double" default="0.01">... y in B, m.</input_port>
+      <input_port name="park_z_m" type="double" default="0.28">... z in B, m.</input_port>
+      <output_port name="above" type="Pose3">TCP pose with the plug pointing down above the socket.</output_port>
+      <output_port name="tip_in_tool" type="Vector3">The plug&apos;s tip in T once grasped, m.</output_port>
       <output_port name="descend_m" type="double">Longest descent looking for contact, m.</output_port>
+      <output_port name="park" type="Pose3">TCP pose while the camera looks.</output_port>
+      <output_port name="in_depth_m" type="double">How far below the start a TCP with the plug straight in is, m.</output_port>
     </Action>
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
@@ -119,6 +163,15 @@
       <input_port name="first_exact" type="bool" default="true">Whether the first draw is the centre itself.</input_port>
       <output_port name="sample" type="Pose3">The drawn pose, in B.</output_port>
     </Action>
+    <Action ID="SpiralForceSearch">
+      <MetadataFields><Metadata description="Presses down along B&apos;s z with a force while the position axes follow an Archimedean spiral about the start."/></MetadataFields>
+      <input_port name="force_n" type="double" default="2.0">Force the tool exerts downward, N.</input_port>
+      <input_port name="pitch_m" type="double" default="0.0005">Distance between the spiral&apos;s turns, m.</input_port>
+      <input_port name="max_radius_m" type="double" default="0.003">Radius the spiral stops growing at, m (0: press in place).</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.004">Speed along the spiral, m/s.</input_port>
+      <input_port name="compliant_speed_m_per_s" type="double" default="0.01">Speed limit along the compliant axis, m/s.</input_port>
+      <input_port name="duration_s" type="double" default="10.0">How long to search before succeeding, s.</input_port>
+    </Action>
     <Condition ID="TensionAbove">
       <MetadataFields><Metadata description="Succeeds while the shear along the cable (its tension, or a push along it) exceeds a threshold."/></MetadataFields>
       <input_port name="threshold_n" type="double" default="0.8">Tension above the tare, N.</input_port>
@@ -130,28 +183,45 @@
       <input_port name="rate_threshold_nm_per_s" type="double" default="inf">Torque rate, N m/s (inf: ignore the rate).</input_port>
       <input_port name="sign" type="std::string" default="any">ccw (positive on screen), cw, or any.</input_port>
     </Condition>
+    <Action ID="TurnHalfAbout">
+      <MetadataFields><Metadata description="Turns a pose half a turn about the vertical through a point given in the pose&apos;s own frame."/></MetadataFields>
+      <input_port name="pose" type="Pose3">The pose, in B.</input_port>
+      <input_port name="pivot_in_tool" type="Vector3">The point turned about, in the pose&apos;s frame, m.</input_port>
+      <output_port name="turned" type="Pose3">The turned pose, in B.</output_port>
+    </Action>
     <SubTree ID="insert">
-      <MetadataFields><Metadata description="Insertion: grasp near the connector, down until contact, rotary exploration under force control until the plug falls in, push; on failure retreat and re-sample the start near the socket."/></MetadataFields>
+      <MetadataFields><Metadata description="Insertion: find the plug by camera and grasp its overmould, turn it down above the socket, down until contact, spiral search under force control until it falls in, push and check the depth; a stop on the key turns it half a turn; failed attempts retreat and re-sample the start near the socket."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket's pose in B.</input_port>
       <input_port name="prev_fixture" type="Pose2D">The previous fixture's pose in B.</input_port>
       <input_port name="next_fixture" type="Pose2D">The next fixture's pose in B (the socket itself).</input_port>
       <input_port name="start_pose" type="Pose3">TCP pose where the previous primitive ended, in B.</input_port>
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
       <input_port name="seed" type="int" default="0">Seed for re-sampling the start point.</input_port>
-      <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force for a firm hold, N.</input_port>
-      <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
-      <input_port name="tension_n" type="double" default="0.8">Tension that ends a pull while following, N.</input_port>
-      <input_port name="step_m" type="double" default="0.03">Longest slide a cycle while following, m.</input_port>
-      <input_port name="max_cycles" type="int" default="20">Regrasp cycles before giving up following.</input_port>
+      <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force that ends the grasp of the overmould, N.</input_port>
+      <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends the release, N.</input_port>
+      <input_port name="open_width_m" type="double" default="0.03">Finger opening to let go of the cable, straddle the overmould and release it, m.</input_port>
+      <input_port name="lift_m" type="double" default="0.05">Lift off the cable, and of the plug once grasped, m (also the approach height over it).</input_port>
+      <input_port name="grasp_back_m" type="double" default="0.013">TCP behind the overmould&apos;s centre at the grasp, m.</input_port>
+      <input_port name="plug_grasp_height_m" type="double" default="0.001">TCP height at the plug&apos;s grasp, m.</input_port>
+      <input_port name="hover_m" type="double" default="0.02">Plug tip&apos;s height above the housing&apos;s top before descending, m.</input_port>
+      <input_port name="descend_margin_m" type="double" default="0.015">How far below the housing&apos;s top the descent may go, m.</input_port>
+      <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>
       <input_port name="max_attempts" type="int" default="4">Insertion attempts before giving up.</input_port>
-      <input_port name="resample_radius_m" type="double" default="0.003">Radius the start point is re-sampled in, m.</input_port>
+      <input_port name="resample_radius_m" type="double" default="0.0015">Radius the start point is re-sampled in, m.</input_port>
       <input_port name="contact_force_n" type="double" default="0.5">Force along the cable that shows contact with the housing, N.</input_port>
       <input_port name="press_force_n" type="double" default="2.0">Downward force kept during the exploration, N.</input_port>
-      <input_port name="explore_s" type="double" default="6.0">Longest exploration, s.</input_port>
+      <input_port name="spiral_pitch_m" type="double" default="0.0005">Distance between the exploration spiral&apos;s turns, m.</input_port>
+      <input_port name="spiral_radius_m" type="double" default="0.003">Radius the exploration spiral grows to, m.</input_port>
+      <input_port name="spiral_speed_m_per_s" type="double" default="0.004">Speed along the exploration spiral, m/s.</input_port>
+      <input_port name="explore_s" type="double" default="12.0">Longest exploration, s.</input_port>
       <input_port name="drop_rate_n_per_s" type="double" default="5.0">Rate of fall of the force along the cable that shows the plug fell in, N/s.</input_port>
       <input_port name="fell_in_torque_nm" type="double" default="0.004">Torque that shows the plug is caught in the receptacle, N m.</input_port>
-      <input_port name="push_m" type="double" default="0.008">Final push, m.</input_port>
-      <input_port name="retreat_m" type="double" default="0.01">Retreat after a failed attempt, m.</input_port>
+      <input_port name="fell_in_depth_m" type="double" default="0.0006">Sinking below the contact that shows the plug fell in, m.</input_port>
+      <input_port name="push_force_n" type="double" default="3.0">Downward force of the final push, N.</input_port>
+      <input_port name="push_s" type="double" default="2.0">Longest final push, s.</input_port>
+      <input_port name="insert_depth_m" type="double" default="0.0095">Depth below the contact that counts as inserted, m.</input_port>
+      <input_port name="key_stop_depth_m" type="double" default="0.0006">Depth below the contact of a plug stopped on the key (wrong way round), m.</input_port>
+      <input_port name="retreat_m" type="double" default="0.01">Withdrawal after a failed attempt, m.</input_port>
     </SubTree>
   </TreeNodesModel>
 </root>

@@ -298,6 +298,7 @@ impl NodeLibrary {
         crate::leaves::gripper::register(&mut lib);
         crate::leaves::tactile::register(&mut lib);
         crate::leaves::plan::register(&mut lib);
+        crate::leaves::insert::register(&mut lib);
         crate::leaves::baseline::register(&mut lib);
         lib
     }

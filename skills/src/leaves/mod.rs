@@ -7,6 +7,7 @@
 //! | [`gripper`] | `CloseUntilGripForce`, `OpenUntilGripForce`, `GripperMoveTo` |
 //! | [`tactile`] | `GripForceAbove`, `GripForceBelow`, `TensionAbove`, `TorqueSpike`, `ForceDrop`, `ContactLost`, `ContactCentred`, `TcpNear` |
 //! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanSlot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
+//! | [`insert`] | `LocatePlug`, `SpiralForceSearch`, `DepthReached`, `TurnHalfAbout` (the insertion's own) |
 //! | [`baseline`] | `GripperGrasp`, `PlanBaselineFollow`, `PlanBaselinePivot`, `PlanBaselineSlot`, `PlanBaselineInsert` (the open-loop baseline) |
 
 use cablebt_hw::{Rig, TactileState};
@@ -20,6 +21,7 @@ use crate::{NodeId, NodeStatus};
 pub mod arm;
 pub mod baseline;
 pub mod gripper;
+pub mod insert;
 pub mod plan;
 pub mod tactile;
 

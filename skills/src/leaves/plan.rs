@@ -165,15 +165,38 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
 
 fn plan_insert(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let socket: Pose2D = ctx.input("fixture")?;
-    let approach: f64 = ctx.input("approach_m")?;
+    let back: f64 = ctx.input("grasp_back_m")?;
     let grasp_z: f64 = ctx.input("grasp_height_m")?;
-    let hover: f64 = ctx.input("hover_height_m")?;
+    let hover: f64 = ctx.input("hover_m")?;
+    let margin: f64 = ctx.input("descend_margin_m")?;
+    let straight_in: f64 = ctx.input("straight_in_m")?;
+    let park = Vector3::new(
+        ctx.input("park_x_m")?,
+        ctx.input("park_y_m")?,
+        ctx.input("park_z_m")?,
+    );
+    let [_, oy, ol] = spec::plug::OVERMOULD_SIZE_M;
+    let sl = spec::plug::SHELL_SIZE_M[2];
+    // The plug's tip in T when grasped lying flat (T's x along the plug toward
+    // its tip, the plug's axis half the overmould's height above the board).
+    let tip_in_tool = Vector3::new(back + 0.5 * ol + sl, 0.0, -(0.5 * oy - grasp_z));
+    // Plug pointing down (T's x = -B's z), its wide side (T's y, across the
+    // fingers) along the socket's x.
     let along = planar(socket.yaw);
-    // The cable arrives from the socket's -x side.
-    let pre = xy(&socket) - along * approach;
-    ctx.output("pregrasp", tool_down_pose(at(pre, grasp_z), socket.yaw))?;
-    ctx.output("above", tool_down_pose(at(xy(&socket), hover), socket.yaw))?;
-    ctx.output("descend_m", hover)?;
+    let x = -Vector3::z();
+    let y = Vector3::new(along.x, along.y, 0.0);
+    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[
+        x,
+        y,
+        x.cross(&y),
+    ]));
+    let tip = at(xy(&socket), spec::connector::HEIGHT_M + hover);
+    let above = Isometry3::from_parts(Translation3::from(tip - rot * tip_in_tool), rot);
+    ctx.output("above", above)?;
+    ctx.output("tip_in_tool", tip_in_tool)?;
+    ctx.output("descend_m", hover + margin)?;
+    ctx.output("in_depth_m", hover + straight_in)?;
+    ctx.output("park", tool_down_pose(park, std::f64::consts::FRAC_PI_2))?;
     Ok(())
 }
 
@@ -412,30 +435,57 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     planner(
         lib,
         "PlanInsert",
-        "Plans the insertion primitive: the grasp near the connector and the pose above the socket.",
+        "Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket.",
         vec![
             PortSpec::input("fixture", P2, None, "The socket, in B."),
             f(
-                "approach_m",
-                "0.05",
-                "Where to grasp the cable, before the socket along its -x, m.",
+                "grasp_back_m",
+                "0.013",
+                "TCP behind the overmould's centre at the grasp, m.",
             ),
-            f("grasp_height_m", "0.006", "TCP height at the grasp, m."),
             f(
-                "hover_height_m",
-                "0.06",
-                "TCP height above the socket before descending, m.",
+                "grasp_height_m",
+                "0.001",
+                "TCP height at the plug's grasp, m.",
             ),
+            f(
+                "hover_m",
+                "0.02",
+                "Plug tip's height above the housing's top before descending, m.",
+            ),
+            f(
+                "descend_margin_m",
+                "0.006",
+                "How far below the housing's top the descent may go, m.",
+            ),
+            f(
+                "straight_in_m",
+                "0.006",
+                "Depth into the receptacle that shows the plug went straight in, m.",
+            ),
+            f(
+                "park_x_m",
+                "0.30",
+                "Where the TCP waits while the camera looks: x in B, m.",
+            ),
+            f("park_y_m", "0.01", "... y in B, m."),
+            f("park_z_m", "0.28", "... z in B, m."),
             PortSpec::output(
-                "pregrasp",
+                "above",
                 Pose3,
-                "TCP pose at the grasp near the connector.",
+                "TCP pose with the plug pointing down above the socket.",
             ),
-            PortSpec::output("above", Pose3, "TCP pose above the socket."),
+            PortSpec::output("tip_in_tool", V3, "The plug's tip in T once grasped, m."),
             PortSpec::output(
                 "descend_m",
                 Float,
                 "Longest descent looking for contact, m.",
+            ),
+            PortSpec::output("park", Pose3, "TCP pose while the camera looks."),
+            PortSpec::output(
+                "in_depth_m",
+                Float,
+                "How far below the start a TCP with the plug straight in is, m.",
             ),
         ],
         plan_insert,
