@@ -31,11 +31,11 @@
           <MoveToPose name="to the start point" target="{attempt_start}" angular_speed_rad_per_s="0.45"/>
           <Fallback name="insert, turn or retreat">
             <Sequence name="explore and push">
+              <MoveLine name="settle on the way down" direction="0;0;-1" distance_m="0.004" speed_m_per_s="0.004"/>
+              <ReadTension name="tare" tension_n="{tare_n}"/>
               <ReactiveFallback name="down until contact">
-                <TensionAbove name="force along the cable" threshold_n="{contact_force_n}"/>
-                <ForceFailure>
-                  <MoveLine name="down" direction="0;0;-1" distance_m="{descend_m}" speed_m_per_s="0.01"/>
-                </ForceFailure>
+                <TensionAbove name="force along the cable" threshold_n="{contact_force_n}" offset_n="{tare_n}"/>
+                <MoveLine name="down" direction="0;0;-1" distance_m="{descend_m}" speed_m_per_s="0.01"/>
               </ReactiveFallback>
               <ReadTcpPose name="contact" pose="{contact_pose}"/>
               <Fallback name="straight in, or explore and push">
@@ -154,6 +154,10 @@
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
       <output_port name="pose" type="Pose3">The measured TCP pose in B.</output_port>
+    </Action>
+    <Action ID="ReadTension">
+      <MetadataFields><Metadata description="Writes the tension the pad feels now to a blackboard entry (a tare)."/></MetadataFields>
+      <output_port name="tension_n" type="double">The shear along the cable now, N.</output_port>
     </Action>
     <Action ID="SampleNearPoint">
       <MetadataFields><Metadata description="Draws a start point near a centre (the centre first), seeded from the blackboard so a run repeats exactly."/></MetadataFields>
