@@ -84,6 +84,34 @@ pub struct SimCell {
     state: Arc<Mutex<CellState>>,
 }
 
+/// The first material frame's d1 whose parallel transport along `nodes` ends
+/// with the last frame's d1 along `want` (made normal to the last tangent), so
+/// the plug lies on one of its wide faces (spec: the plug lies on the board;
+/// sim README: "the plug lies on either wide face"). Along a layout flat on
+/// the board the transport keeps d1 vertical and this is `want` itself; along
+/// a held start's path, which rises to the fingers and drops back while it
+/// turns, the transport twists d1 about the tangent and the plug would start
+/// on its edge, half inside the board, and be thrown off it.
+fn first_d1_for_last(nodes: &[nalgebra::Point3<f64>], want: Vector3<f64>) -> Vector3<f64> {
+    let x: Vec<Vector3<f64>> = nodes.iter().map(|p| p.coords).collect();
+    let q = crate::physics::cable::transported_frames(&x, &want);
+    let (Some(first), Some(last)) = (q.first(), q.last()) else {
+        return want;
+    };
+    let t_last = last * Vector3::z();
+    let d1_last = last * Vector3::x();
+    let Some(target) = (want - t_last * want.dot(&t_last)).try_normalize(1e-9) else {
+        return want;
+    };
+    // Transport commutes with turning d1 about the tangent: turning the
+    // first d1 by an angle turns the last one by the same angle.
+    let angle = t_last
+        .dot(&d1_last.cross(&target))
+        .atan2(d1_last.dot(&target));
+    let t_first = nalgebra::Unit::new_normalize(first * Vector3::z());
+    nalgebra::UnitQuaternion::from_axis_angle(&t_first, angle) * (first * Vector3::x())
+}
+
 /// A world set up from a scenario (before settling).
 pub fn setup_from_scenario(scenario: &Scenario, config: SimConfig) -> WorldSetup {
     let mut nodes = scenario.initial_centreline_in_board_m.clone();
@@ -96,12 +124,21 @@ pub fn setup_from_scenario(scenario: &Scenario, config: SimConfig) -> WorldSetup
     let c = scenario.cable;
     WorldSetup {
         fixtures: scenario.fixtures.clone(),
-        cable_nodes_in_board_m: nodes,
+        cable_nodes_in_board_m: nodes.clone(),
         // The plug's y is the last frame's d1: up, or down when turned over.
-        first_d1: if scenario.plug_roll_flipped {
-            -Vector3::z()
-        } else {
-            Vector3::z()
+        first_d1: {
+            let want = if scenario.plug_roll_flipped {
+                -Vector3::z()
+            } else {
+                Vector3::z()
+            };
+            // Only a held start's path leaves the board's plane (an ordinary
+            // layout keeps its frames, bit for bit).
+            if scenario.held_start.is_some() {
+                first_d1_for_last(&nodes, want)
+            } else {
+                want
+            }
         },
         clamped: scenario.start_fixture().is_some(),
         plug: true,

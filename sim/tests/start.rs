@@ -169,3 +169,37 @@ fn a_held_start_is_refused_with_the_field_named() {
     let err = Scenario::draw_held(&task, 1, &up).unwrap_err();
     assert!(err.to_string().contains("tcp_in_board"), "{err}");
 }
+
+/// The plug of a held start lies where the layout put it, on a wide face:
+/// the frames transported along the path that rises to the fingers and drops
+/// back once left it on its edge, half inside the board, and the first steps
+/// threw it (seeds 1 to 8 of the insert row: 0.2 to 0.8 m away, mostly off
+/// the board).
+#[test]
+fn a_held_start_leaves_the_plug_on_the_board_on_a_wide_face() {
+    for seed in 1..=3 {
+        let probe = Scenario::draw(&board(), seed);
+        let scenario = Scenario::draw_held(&board(), seed, &held(&probe)).unwrap();
+        let laid = *scenario.initial_centreline_in_board_m.last().unwrap();
+        let cell = SimCell::new(scenario);
+        let s = cell.snapshot();
+        let end = *s.cable_centreline_in_board_m.last().unwrap();
+        let moved = (end.xy() - laid.xy()).norm();
+        // The plug's y (its thickness) is vertical, its axis level.
+        let y = s.plug_shell_in_board.rotation * Vector3::y();
+        let tip_z = s.plug_shell_in_board.translation.z;
+        println!(
+            "seed {seed}: plug's end moved {:.2} mm, |y.z| {:.4}, tip at {:.2} mm",
+            moved * 1e3,
+            y.z.abs(),
+            tip_z * 1e3
+        );
+        assert!(moved < 0.002, "seed {seed}: moved {:.1} mm", moved * 1e3);
+        assert!(y.z.abs() > 0.99, "seed {seed}: plug on its edge ({y:?})");
+        let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
+        assert!(
+            (tip_z - axis_z).abs() < 0.001,
+            "seed {seed}: tip at {tip_z}"
+        );
+    }
+}
