@@ -15,7 +15,42 @@ fn main() -> anyhow::Result<()> {
             .ok_or_else(|| anyhow::anyhow!("no held start"))?;
         let scenario = cablebt_sim::Scenario::draw_held(&setup.board, seed, &held)?;
         let simulated = SimulatedCell::from_scenario(scenario, TouchSource::GroundTruth)?;
-        let shell = simulated.sim.snapshot().plug_shell_in_board;
+        let snap = simulated.sim.snapshot();
+        let shell = snap.plug_shell_in_board;
+        let init = &simulated.sim.scenario().initial_centreline_in_board_m;
+        let off = |c: &[Point3<f64>]| {
+            c.iter()
+                .filter(|p| p.x < 0.0 || p.x > 0.6 || p.y < 0.0 || p.y > 0.45)
+                .count()
+        };
+        let now = &snap.cable_centreline_in_board_m;
+        let moved: Vec<(usize, f64)> = init
+            .iter()
+            .zip(now.iter())
+            .enumerate()
+            .map(|(i, (a, b))| (i, (a - b).norm()))
+            .filter(|(i, _)| i % 10 == 0)
+            .collect();
+        println!(
+            "  nodes {} vs {}; moved by index: {:?}",
+            init.len(),
+            now.len(),
+            moved
+                .iter()
+                .map(|(i, d)| format!("{i}:{:.0}", d * 1e3))
+                .collect::<Vec<_>>()
+        );
+        if let (Some(a), Some(b)) = (init.last(), snap.cable_centreline_in_board_m.last()) {
+            println!(
+                "  layout's last node ({:.1}, {:.1}) mm, {} nodes off the board; now ({:.1}, {:.1}) mm, {} off",
+                a.x * 1e3,
+                a.y * 1e3,
+                off(init),
+                b.x * 1e3,
+                b.y * 1e3,
+                off(&snap.cable_centreline_in_board_m)
+            );
+        }
         let tip = shell.translation.vector;
         let axis = shell.rotation * Vector3::z();
         let cloud = simulated.rig.camera.capture()?;

@@ -126,7 +126,7 @@ fn main() -> anyhow::Result<()> {
                 )
             });
             println!(
-                "{:7.2} tcp({:6.1},{:6.1},{:5.1}) w{:4.1} arc{} gt:n{} N{:.2} cy{:.1} near{:.1}mm stop{} | {} | {}",
+                "{:7.2} tcp({:6.1},{:6.1},{:5.1}) w{:4.1} arc{} gt:n{} N{:.2} cy{:.1} near{:.1}mm stop{} tip({:.1},{:.1},{:.1}) | {} | {}",
                 snap.time_s,
                 t.x,
                 t.y,
@@ -139,6 +139,9 @@ fn main() -> anyhow::Result<()> {
                 cy,
                 near * 1e3,
                 u8::from(snap.protective_stop),
+                snap.plug_shell_in_board.translation.x * 1e3,
+                snap.plug_shell_in_board.translation.y * 1e3,
+                snap.plug_shell_in_board.translation.z * 1e3,
                 e.unwrap_or_default(),
                 running
                     .iter()

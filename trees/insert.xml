@@ -15,11 +15,11 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="insert">
     <Sequence name="insert">
-      <PlanInsert fixture="{fixture}" grasp_back_m="{grasp_back_m}" grasp_height_m="{plug_grasp_height_m}" hover_m="{hover_m}" descend_margin_m="{descend_margin_m}" straight_in_m="{straight_in_m}" above="{above}" tip_in_tool="{tip_in_tool}" descend_m="{descend_m}" park="{park}" in_depth_m="{in_depth_m}"/>
+      <PlanInsert fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" hover_m="{hover_m}" descend_margin_m="{descend_margin_m}" straight_in_m="{straight_in_m}" above="{above}" tip_in_tool="{tip_in_tool}" descend_m="{descend_m}" park="{park}" in_depth_m="{in_depth_m}" deep_check_m="{deep_check_m}" deep_m="{deep_m}"/>
       <GripperMoveTo name="let go of the cable" width_m="{open_width_m}"/>
       <MoveLine name="up off the cable" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
       <MoveToPose name="clear of the camera" target="{park}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
-      <LocatePlug name="find the plug" fixture="{fixture}" grasp_back_m="{grasp_back_m}" grasp_height_m="{plug_grasp_height_m}" approach_height_m="{lift_m}" grasp="{plug_grasp}" above="{plug_above}"/>
+      <LocatePlug name="find the plug" fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" approach_height_m="{lift_m}" grasp="{plug_grasp}" above="{plug_above}"/>
       <MoveToPose name="above the plug" target="{plug_above}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
       <MoveToPose name="down to the plug" target="{plug_grasp}" speed_m_per_s="0.02"/>
       <CloseUntilGripForce name="grasp the overmould" force_n="{grip_force_n}"/>
@@ -38,9 +38,8 @@
                 <MoveLine name="down" direction="0;0;-1" distance_m="{descend_m}" speed_m_per_s="0.01"/>
               </ReactiveFallback>
               <ReadTcpPose name="contact" pose="{contact_pose}"/>
-              <Fallback name="straight in, or explore and push">
-              <DepthReached name="went straight in" reference="{attempt_start}" depth_m="{in_depth_m}"/>
-              <Sequence name="explore and push in">
+              <Fallback name="straight in, or explore">
+                <DepthReached name="went straight in" reference="{attempt_start}" depth_m="{in_depth_m}"/>
               <ReactiveFallback name="rotary exploration">
                 <Sequence name="fell in">
                   <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
@@ -51,13 +50,14 @@
                   <SpiralForceSearch name="spiral keeping the normal force" force_n="{press_force_n}" pitch_m="{spiral_pitch_m}" max_radius_m="{spiral_radius_m}" speed_m_per_s="{spiral_speed_m_per_s}" duration_s="{explore_s}"/>
                 </ForceFailure>
               </ReactiveFallback>
+              </Fallback>
               <ReactiveFallback name="push in">
                 <DepthReached name="deep enough" reference="{contact_pose}" depth_m="{insert_depth_m}"/>
-                <ForceFailure>
-                  <SpiralForceSearch name="push" force_n="{push_force_n}" max_radius_m="0" duration_s="{push_s}"/>
-                </ForceFailure>
+                <SpiralForceSearch name="push" force_n="{push_force_n}" max_radius_m="0" duration_s="{push_s}"/>
               </ReactiveFallback>
-              </Sequence>
+              <Fallback name="in deep enough">
+                <DepthReached name="in, below the contact" reference="{contact_pose}" depth_m="{insert_depth_m}"/>
+                <DepthReached name="in, below the start" reference="{attempt_start}" depth_m="{deep_m}"/>
               </Fallback>
             </Sequence>
             <ForceFailure>
@@ -73,6 +73,7 @@
           </Fallback>
         </Sequence>
       </RetryUntilSuccessful>
+      <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
       <OpenUntilGripForce name="release the plug" force_n="{release_force_n}" max_width_m="{open_width_m}"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
@@ -103,10 +104,10 @@
     <Action ID="LocatePlug">
       <MetadataFields><Metadata description="Finds the plug with the overhead camera (registered on the socket&apos;s housing) and plans a grasp across its overmould."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket, in B (the cloud is registered on its housing).</input_port>
-      <input_port name="grasp_back_m" type="double" default="0.013">TCP behind the overmould&apos;s centre along the plug&apos;s axis, m.</input_port>
-      <input_port name="grasp_height_m" type="double" default="0.001">TCP height at the grasp, m.</input_port>
+      <input_port name="grasp_pitch_rad" type="double" default="0.17">Pitch of the grasp about T&apos;s y (the approach leaning toward the plug&apos;s tip), rad.</input_port>
+      <input_port name="grasp_depth_m" type="double" default="0.0015">Depth of the overmould&apos;s centre inside the finger tips, m.</input_port>
       <input_port name="approach_height_m" type="double" default="0.05">TCP height above the grasp before descending, m.</input_port>
-      <output_port name="grasp" type="Pose3">TCP pose of the grasp, T&apos;s x along the plug toward its tip.</output_port>
+      <output_port name="grasp" type="Pose3">TCP pose of the grasp across the overmould.</output_port>
       <output_port name="above" type="Pose3">TCP pose above the grasp.</output_port>
     </Action>
     <Action ID="MoveLine">
@@ -137,19 +138,21 @@
     <Action ID="PlanInsert">
       <MetadataFields><Metadata description="Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket, in B.</input_port>
-      <input_port name="grasp_back_m" type="double" default="0.013">TCP behind the overmould&apos;s centre at the grasp, m.</input_port>
-      <input_port name="grasp_height_m" type="double" default="0.001">TCP height at the plug&apos;s grasp, m.</input_port>
+      <input_port name="grasp_pitch_rad" type="double" default="0.17">Pitch of the plug&apos;s grasp about T&apos;s y, rad (as LocatePlug&apos;s).</input_port>
+      <input_port name="grasp_depth_m" type="double" default="0.0015">Depth of the overmould&apos;s centre inside the finger tips, m (as LocatePlug&apos;s).</input_port>
       <input_port name="hover_m" type="double" default="0.02">Plug tip&apos;s height above the housing&apos;s top before descending, m.</input_port>
       <input_port name="descend_margin_m" type="double" default="0.006">How far below the housing&apos;s top the descent may go, m.</input_port>
       <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>
+      <input_port name="deep_check_m" type="double" default="0.009">Depth into the receptacle that counts as in, from the start point&apos;s height, m.</input_port>
       <input_port name="park_x_m" type="double" default="0.30">Where the TCP waits while the camera looks: x in B, m.</input_port>
       <input_port name="park_y_m" type="double" default="0.01">... y in B, m.</input_port>
-      <input_port name="park_z_m" type="double" default="0.28">... z in B, m.</input_port>
+      <input_port name="park_z_m" type="double" default="0.25">... z in B, m.</input_port>
       <output_port name="above" type="Pose3">TCP pose with the plug pointing down above the socket.</output_port>
       <output_port name="tip_in_tool" type="Vector3">The plug&apos;s tip in T once grasped, m.</output_port>
       <output_port name="descend_m" type="double">Longest descent looking for contact, m.</output_port>
       <output_port name="park" type="Pose3">TCP pose while the camera looks.</output_port>
       <output_port name="in_depth_m" type="double">How far below the start a TCP with the plug straight in is, m.</output_port>
+      <output_port name="deep_m" type="double">How far below the start a TCP with the plug in deep enough is, m.</output_port>
     </Action>
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>
@@ -205,11 +208,12 @@
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends the release, N.</input_port>
       <input_port name="open_width_m" type="double" default="0.03">Finger opening to let go of the cable, straddle the overmould and release it, m.</input_port>
       <input_port name="lift_m" type="double" default="0.05">Lift off the cable, and of the plug once grasped, m (also the approach height over it).</input_port>
-      <input_port name="grasp_back_m" type="double" default="0.013">TCP behind the overmould&apos;s centre at the grasp, m.</input_port>
-      <input_port name="plug_grasp_height_m" type="double" default="0.001">TCP height at the plug&apos;s grasp, m.</input_port>
+      <input_port name="grasp_pitch_rad" type="double" default="0.17">Pitch of the plug&apos;s grasp about T&apos;s y (the approach leaning toward its tip; the wrist then rises off the board with the plug pointing down), rad.</input_port>
+      <input_port name="grasp_depth_m" type="double" default="0.0015">Depth of the overmould&apos;s centre inside the finger tips at the grasp, m.</input_port>
       <input_port name="hover_m" type="double" default="0.02">Plug tip&apos;s height above the housing&apos;s top before descending, m.</input_port>
       <input_port name="descend_margin_m" type="double" default="0.015">How far below the housing&apos;s top the descent may go, m.</input_port>
       <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>
+      <input_port name="deep_check_m" type="double" default="0.009">Depth into the receptacle, from the start point&apos;s height, that counts as in (the grasp&apos;s place along the plug is known to a couple of mm), m.</input_port>
       <input_port name="max_attempts" type="int" default="4">Insertion attempts before giving up.</input_port>
       <input_port name="resample_radius_m" type="double" default="0.0015">Radius the start point is re-sampled in, m.</input_port>
       <input_port name="contact_force_n" type="double" default="0.5">Force along the cable that shows contact with the housing, N.</input_port>
@@ -223,8 +227,9 @@
       <input_port name="fell_in_depth_m" type="double" default="0.0006">Sinking below the contact that shows the plug fell in, m.</input_port>
       <input_port name="push_force_n" type="double" default="3.0">Downward force of the final push, N.</input_port>
       <input_port name="push_s" type="double" default="2.0">Longest final push, s.</input_port>
-      <input_port name="insert_depth_m" type="double" default="0.0095">Depth below the contact that counts as inserted, m.</input_port>
+      <input_port name="insert_depth_m" type="double" default="0.0105">Depth below the contact that counts as inserted, m.</input_port>
       <input_port name="key_stop_depth_m" type="double" default="0.0006">Depth below the contact of a plug stopped on the key (wrong way round), m.</input_port>
+      <input_port name="ease_off_m" type="double" default="0.0005">Rise after the push before letting go, m (the fingers off the housing&apos;s top).</input_port>
       <input_port name="retreat_m" type="double" default="0.01">Withdrawal after a failed attempt, m.</input_port>
     </SubTree>
   </TreeNodesModel>

@@ -156,6 +156,38 @@ pub fn find_plug(cloud: &[Coloured], socket: &Pose2D) -> Result<SeenPlug, String
     })
 }
 
+/// The TCP orientation of the plug's grasp: tool down with T's x along the
+/// plug (toward its tip, `yaw_rad` in B), pitched by `pitch_rad` about T's y
+/// (the approach leaning toward the tip). Held so, the plug's axis lies in T
+/// at `pitch_rad` from T's x toward T's z: turned to point down, the tool's
+/// z is that much off the horizontal and the wrist rises away from the board.
+pub fn plug_grasp_rotation(yaw_rad: f64, pitch_rad: f64) -> UnitQuaternion<f64> {
+    tool_down_pose(Vector3::zeros(), yaw_rad).rotation
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch_rad)
+}
+
+/// The grasp across the overmould whose centre lies at `centre` (on the
+/// board, its axis half its height up): the overmould's centre `depth_m`
+/// inside the finger tips along T's z.
+pub fn plug_grasp(
+    centre: Vector2<f64>,
+    yaw_rad: f64,
+    pitch_rad: f64,
+    depth_m: f64,
+) -> Isometry3<f64> {
+    let rot = plug_grasp_rotation(yaw_rad, pitch_rad);
+    let c = Vector3::new(centre.x, centre.y, 0.5 * spec::plug::OVERMOULD_SIZE_M[1]);
+    Isometry3::from_parts(Translation3::from(c + rot * Vector3::z() * depth_m), rot)
+}
+
+/// The plug's axis (unit, toward the tip) and tip in T once grasped by
+/// [`plug_grasp`].
+pub fn plug_in_tool(pitch_rad: f64, depth_m: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let axis = Vector3::new(pitch_rad.cos(), 0.0, pitch_rad.sin());
+    let reach = 0.5 * spec::plug::OVERMOULD_SIZE_M[2] + spec::plug::SHELL_SIZE_M[2];
+    (axis, Vector3::new(0.0, 0.0, -depth_m) + axis * reach)
+}
+
 /// Captures a cloud, finds the plug and plans the grasp across its overmould.
 #[derive(Default)]
 pub struct LocatePlug;
@@ -163,8 +195,8 @@ pub struct LocatePlug;
 impl Leaf for LocatePlug {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         let socket: Pose2D = ctx.input("fixture")?;
-        let back: f64 = ctx.input("grasp_back_m")?;
-        let z: f64 = ctx.input("grasp_height_m")?;
+        let pitch: f64 = ctx.input("grasp_pitch_rad")?;
+        let depth: f64 = ctx.input("grasp_depth_m")?;
         let above_z: f64 = ctx.input("approach_height_m")?;
         let cloud = ctx.rig.camera.capture()?;
         let pts: Vec<Coloured> = cloud
@@ -180,13 +212,12 @@ impl Leaf for LocatePlug {
                 return Ok(NodeStatus::Failure);
             }
         };
-        let at = seen.overmould_centre - seen.axis * back;
         let yaw = seen.axis.y.atan2(seen.axis.x);
-        ctx.output("grasp", tool_down_pose(Vector3::new(at.x, at.y, z), yaw))?;
-        ctx.output(
-            "above",
-            tool_down_pose(Vector3::new(at.x, at.y, above_z), yaw),
-        )?;
+        let grasp = plug_grasp(seen.overmould_centre, yaw, pitch, depth);
+        let mut above = grasp;
+        above.translation.z = above_z;
+        ctx.output("grasp", grasp)?;
+        ctx.output("above", above)?;
         ctx.set_detail(format!(
             "plug at ({:.1}, {:.1}) mm heading {:.0} deg ({} shell, {} overmould points; cloud shifted ({:.1}, {:.1}) mm by {} housing points)",
             seen.overmould_centre.x * 1e3,
@@ -363,10 +394,10 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
         "Finds the plug with the overhead camera (registered on the socket's housing) and plans a grasp across its overmould.",
         vec![
             PortSpec::input("fixture", P2, None, "The socket, in B (the cloud is registered on its housing)."),
-            f("grasp_back_m", "0.013", "TCP behind the overmould's centre along the plug's axis, m."),
-            f("grasp_height_m", "0.001", "TCP height at the grasp, m."),
+            f("grasp_pitch_rad", "0.17", "Pitch of the grasp about T's y (the approach leaning toward the plug's tip), rad."),
+            f("grasp_depth_m", "0.0015", "Depth of the overmould's centre inside the finger tips, m."),
             f("approach_height_m", "0.05", "TCP height above the grasp before descending, m."),
-            PortSpec::output("grasp", Pose3, "TCP pose of the grasp, T's x along the plug toward its tip."),
+            PortSpec::output("grasp", Pose3, "TCP pose of the grasp across the overmould."),
             PortSpec::output("above", Pose3, "TCP pose above the grasp."),
         ],
         || Box::new(LocatePlug),

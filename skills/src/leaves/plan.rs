@@ -165,37 +165,37 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
 
 fn plan_insert(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let socket: Pose2D = ctx.input("fixture")?;
-    let back: f64 = ctx.input("grasp_back_m")?;
-    let grasp_z: f64 = ctx.input("grasp_height_m")?;
+    let pitch: f64 = ctx.input("grasp_pitch_rad")?;
+    let depth: f64 = ctx.input("grasp_depth_m")?;
     let hover: f64 = ctx.input("hover_m")?;
     let margin: f64 = ctx.input("descend_margin_m")?;
     let straight_in: f64 = ctx.input("straight_in_m")?;
+    let deep: f64 = ctx.input("deep_check_m")?;
     let park = Vector3::new(
         ctx.input("park_x_m")?,
         ctx.input("park_y_m")?,
         ctx.input("park_z_m")?,
     );
-    let [_, oy, ol] = spec::plug::OVERMOULD_SIZE_M;
-    let sl = spec::plug::SHELL_SIZE_M[2];
-    // The plug's tip in T when grasped lying flat (T's x along the plug toward
-    // its tip, the plug's axis half the overmould's height above the board).
-    let tip_in_tool = Vector3::new(back + 0.5 * ol + sl, 0.0, -(0.5 * oy - grasp_z));
-    // Plug pointing down (T's x = -B's z), its wide side (T's y, across the
-    // fingers) along the socket's x.
+    let (_, tip_in_tool) = crate::leaves::insert::plug_in_tool(pitch, depth);
+    // Plug pointing down: with T's x down, T's y (across the fingers, the
+    // plug's wide side) along the socket's x, then the grasp's pitch about T's
+    // y turns the plug's axis (pitched in T) onto the vertical.
     let along = planar(socket.yaw);
     let x = -Vector3::z();
     let y = Vector3::new(along.x, along.y, 0.0);
-    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[
+    let base = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[
         x,
         y,
         x.cross(&y),
     ]));
+    let rot = base * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch);
     let tip = at(xy(&socket), spec::connector::HEIGHT_M + hover);
     let above = Isometry3::from_parts(Translation3::from(tip - rot * tip_in_tool), rot);
     ctx.output("above", above)?;
     ctx.output("tip_in_tool", tip_in_tool)?;
     ctx.output("descend_m", hover + margin)?;
     ctx.output("in_depth_m", hover + straight_in)?;
+    ctx.output("deep_m", hover + deep)?;
     ctx.output("park", tool_down_pose(park, std::f64::consts::FRAC_PI_2))?;
     Ok(())
 }
@@ -439,14 +439,14 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
         vec![
             PortSpec::input("fixture", P2, None, "The socket, in B."),
             f(
-                "grasp_back_m",
-                "0.013",
-                "TCP behind the overmould's centre at the grasp, m.",
+                "grasp_pitch_rad",
+                "0.17",
+                "Pitch of the plug's grasp about T's y, rad (as LocatePlug's).",
             ),
             f(
-                "grasp_height_m",
-                "0.001",
-                "TCP height at the plug's grasp, m.",
+                "grasp_depth_m",
+                "0.0015",
+                "Depth of the overmould's centre inside the finger tips, m (as LocatePlug's).",
             ),
             f(
                 "hover_m",
@@ -464,12 +464,17 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "Depth into the receptacle that shows the plug went straight in, m.",
             ),
             f(
+                "deep_check_m",
+                "0.009",
+                "Depth into the receptacle that counts as in, from the start point's height, m.",
+            ),
+            f(
                 "park_x_m",
                 "0.30",
                 "Where the TCP waits while the camera looks: x in B, m.",
             ),
             f("park_y_m", "0.01", "... y in B, m."),
-            f("park_z_m", "0.28", "... z in B, m."),
+            f("park_z_m", "0.25", "... z in B, m."),
             PortSpec::output(
                 "above",
                 Pose3,
@@ -482,6 +487,11 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "Longest descent looking for contact, m.",
             ),
             PortSpec::output("park", Pose3, "TCP pose while the camera looks."),
+            PortSpec::output(
+                "deep_m",
+                Float,
+                "How far below the start a TCP with the plug in deep enough is, m.",
+            ),
             PortSpec::output(
                 "in_depth_m",
                 Float,
