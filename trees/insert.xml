@@ -151,8 +151,8 @@
       <output_port name="tip_in_tool" type="Vector3">The plug&apos;s tip in T once grasped, m.</output_port>
       <output_port name="descend_m" type="double">Longest descent looking for contact, m.</output_port>
       <output_port name="park" type="Pose3">TCP pose while the camera looks.</output_port>
-      <output_port name="in_depth_m" type="double">How far below the start a TCP with the plug straight in is, m.</output_port>
       <output_port name="deep_m" type="double">How far below the start a TCP with the plug in deep enough is, m.</output_port>
+      <output_port name="in_depth_m" type="double">How far below the start a TCP with the plug straight in is, m.</output_port>
     </Action>
     <Action ID="ReadTcpPose">
       <MetadataFields><Metadata description="Writes the measured TCP pose, in B, to a blackboard entry."/></MetadataFields>

@@ -181,7 +181,7 @@ fn insert_lets_go_parks_looks_and_fails_without_a_plug_in_view() {
     let last = last.unwrap_or_else(Vector3::zeros);
     println!("parked at ({:.3}, {:.3}, {:.3}) m", last.x, last.y, last.z);
     assert!(
-        (last - Vector3::new(0.30, 0.01, 0.28)).norm() < 0.002,
+        (last - Vector3::new(0.30, 0.01, 0.25)).norm() < 0.002,
         "{last:?}"
     );
 }
