@@ -340,7 +340,11 @@ impl Detector {
         }
         // The plug's two boxes.
         if let Some(plug) = &cable.plug {
-            if !plug.awake {
+            // A resting plug is skipped; a held one is asleep too (kinematic)
+            // but still meets the static world: its push is the plug's force
+            // on the fingers (`plug_grip`), and without it a held plug passed
+            // through the housing and the receptacle's key.
+            if !plug.awake && !plug.held {
                 return;
             }
             let shell = plug.shell_in_board();

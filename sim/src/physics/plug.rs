@@ -36,6 +36,9 @@ pub struct Plug {
     pub joint_rest: UnitQuaternion<f64>,
     /// Whether the plug moves (false: held still, e.g. asleep).
     pub awake: bool,
+    /// Held by the fingers (kinematic: asleep, but it still meets the static
+    /// world, whose push is its force on the fingers).
+    pub held: bool,
 }
 
 impl Plug {
@@ -73,6 +76,7 @@ impl Plug {
             attach_in_shell: Vector3::new(0.0, 0.0, -sl - ol),
             joint_rest: UnitQuaternion::identity(),
             awake: true,
+            held: false,
         }
     }
 

@@ -97,6 +97,7 @@ impl World {
         };
         match between {
             Some((_, part)) if !grip.slipping => {
+                p.held = true;
                 if !grip.held {
                     grip.held = true;
                     grip.part = part;
@@ -112,6 +113,7 @@ impl World {
             Some(_) => {
                 // Slipping this step: a free body between the fingers.
                 grip.held = false;
+                p.held = false;
                 if !p.awake {
                     p.awake = true;
                     self.mobility_dirty = true;
@@ -119,6 +121,7 @@ impl World {
             }
             None => {
                 grip.slipping = false;
+                p.held = false;
                 if grip.held {
                     grip.held = false;
                     p.awake = true;
