@@ -79,6 +79,13 @@ fn main() -> anyhow::Result<()> {
             near.len()
         );
         let socket = &setup.board.route[1].pose;
+        println!(
+            "  socket yaw {:.3} rad, its y ({:.2}, {:.2}), flipped {}",
+            socket.yaw,
+            -socket.yaw.sin(),
+            socket.yaw.cos(),
+            scenario_flipped(&simulated)
+        );
         let true_socket = simulated.sim.snapshot();
         let _ = true_socket;
         let sc = tip - axis * 0.006;
@@ -152,4 +159,8 @@ fn main() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+fn scenario_flipped(s: &SimulatedCell) -> bool {
+    s.sim.scenario().plug_roll_flipped
 }

@@ -126,7 +126,7 @@ fn main() -> anyhow::Result<()> {
                 )
             });
             println!(
-                "{:7.2} tcp({:6.1},{:6.1},{:5.1}) w{:4.1} arc{} gt:n{} N{:.2} cy{:.1} near{:.1}mm stop{} tip({:.1},{:.1},{:.1}) | {} | {}",
+                "{:7.2} tcp({:6.1},{:6.1},{:5.1}) w{:4.1} arc{} gt:n{} N{:.2} cy{:.1} near{:.1}mm stop{} tip({:.1},{:.1},{:.1}) y({:.2},{:.2},{:.2}) | {} | {}",
                 snap.time_s,
                 t.x,
                 t.y,
@@ -142,6 +142,9 @@ fn main() -> anyhow::Result<()> {
                 snap.plug_shell_in_board.translation.x * 1e3,
                 snap.plug_shell_in_board.translation.y * 1e3,
                 snap.plug_shell_in_board.translation.z * 1e3,
+                (snap.plug_shell_in_board.rotation * nalgebra::Vector3::y()).x,
+                (snap.plug_shell_in_board.rotation * nalgebra::Vector3::y()).y,
+                (snap.plug_shell_in_board.rotation * nalgebra::Vector3::y()).z,
                 e.unwrap_or_default(),
                 running
                     .iter()

@@ -15,7 +15,7 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="insert">
     <Sequence name="insert">
-      <PlanInsert fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" hover_m="{hover_m}" descend_margin_m="{descend_margin_m}" straight_in_m="{straight_in_m}" above="{above}" tip_in_tool="{tip_in_tool}" descend_m="{descend_m}" park="{park}" in_depth_m="{in_depth_m}" deep_check_m="{deep_check_m}" deep_m="{deep_m}"/>
+      <PlanInsert fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" hover_m="{hover_m}" descend_margin_m="{descend_margin_m}" straight_in_m="{straight_in_m}" above="{above}" tip_in_tool="{tip_in_tool}" descend_m="{descend_m}" park="{park}" in_depth_m="{in_depth_m}" deep_check_m="{deep_check_m}" deep_m="{deep_m}" key_check_m="{key_check_m}" key_m="{key_m}"/>
       <GripperMoveTo name="let go of the cable" width_m="{open_width_m}"/>
       <MoveLine name="up off the cable" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
       <MoveToPose name="clear of the camera" target="{park}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
@@ -63,7 +63,10 @@
             <ForceFailure>
               <Fallback name="withdraw">
                 <Sequence name="stopped on the key: wrong way round">
-                  <DepthReached name="stopped about 1 mm in" reference="{contact_pose}" depth_m="{key_stop_depth_m}"/>
+                  <Fallback name="stopped about 1 mm in">
+                    <DepthReached name="1 mm below the contact" reference="{contact_pose}" depth_m="{key_stop_depth_m}"/>
+                    <DepthReached name="1 mm into the receptacle" reference="{attempt_start}" depth_m="{key_m}"/>
+                  </Fallback>
                   <MoveLine name="withdraw" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
                   <TurnHalfAbout name="turn the plug half a turn" pose="{above}" pivot_in_tool="{tip_in_tool}" turned="{above}"/>
                 </Sequence>
@@ -74,7 +77,7 @@
         </Sequence>
       </RetryUntilSuccessful>
       <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
-      <OpenUntilGripForce name="release the plug" force_n="{release_force_n}" max_width_m="{open_width_m}"/>
+      <GripperMoveTo name="release the plug" width_m="{open_width_m}" speed_m_per_s="0.4"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
@@ -129,12 +132,6 @@
       <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
       <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
     </Action>
-    <Action ID="OpenUntilGripForce">
-      <MetadataFields><Metadata description="Opens the gripper slowly until the tactile grip force falls below a threshold, then stops."/></MetadataFields>
-      <input_port name="force_n" type="double" default="0.3">Tactile grip force to fall below, N.</input_port>
-      <input_port name="speed_m_per_s" type="double" default="0.005">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
-      <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
-    </Action>
     <Action ID="PlanInsert">
       <MetadataFields><Metadata description="Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket, in B.</input_port>
@@ -144,6 +141,7 @@
       <input_port name="descend_margin_m" type="double" default="0.006">How far below the housing&apos;s top the descent may go, m.</input_port>
       <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>
       <input_port name="deep_check_m" type="double" default="0.009">Depth into the receptacle that counts as in, from the start point&apos;s height, m.</input_port>
+      <input_port name="key_check_m" type="double" default="0.0008">Depth into the receptacle, from the start point&apos;s height, of a plug stopped on the key, m.</input_port>
       <input_port name="park_x_m" type="double" default="0.30">Where the TCP waits while the camera looks: x in B, m.</input_port>
       <input_port name="park_y_m" type="double" default="0.01">... y in B, m.</input_port>
       <input_port name="park_z_m" type="double" default="0.25">... z in B, m.</input_port>
@@ -152,6 +150,7 @@
       <output_port name="descend_m" type="double">Longest descent looking for contact, m.</output_port>
       <output_port name="park" type="Pose3">TCP pose while the camera looks.</output_port>
       <output_port name="deep_m" type="double">How far below the start a TCP with the plug in deep enough is, m.</output_port>
+      <output_port name="key_m" type="double">How far below the start a TCP with the plug on the key is, m.</output_port>
       <output_port name="in_depth_m" type="double">How far below the start a TCP with the plug straight in is, m.</output_port>
     </Action>
     <Action ID="ReadTcpPose">
@@ -214,6 +213,7 @@
       <input_port name="descend_margin_m" type="double" default="0.015">How far below the housing&apos;s top the descent may go, m.</input_port>
       <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>
       <input_port name="deep_check_m" type="double" default="0.009">Depth into the receptacle, from the start point&apos;s height, that counts as in (the grasp&apos;s place along the plug is known to a couple of mm), m.</input_port>
+      <input_port name="key_check_m" type="double" default="0.0008">Depth into the receptacle, from the start point&apos;s height, of a plug stopped on the key (the wrong way round), m.</input_port>
       <input_port name="max_attempts" type="int" default="4">Insertion attempts before giving up.</input_port>
       <input_port name="resample_radius_m" type="double" default="0.0015">Radius the start point is re-sampled in, m.</input_port>
       <input_port name="contact_force_n" type="double" default="0.5">Force along the cable that shows contact with the housing, N.</input_port>

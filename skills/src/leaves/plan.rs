@@ -171,6 +171,7 @@ fn plan_insert(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let margin: f64 = ctx.input("descend_margin_m")?;
     let straight_in: f64 = ctx.input("straight_in_m")?;
     let deep: f64 = ctx.input("deep_check_m")?;
+    let key: f64 = ctx.input("key_check_m")?;
     let park = Vector3::new(
         ctx.input("park_x_m")?,
         ctx.input("park_y_m")?,
@@ -196,6 +197,7 @@ fn plan_insert(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     ctx.output("descend_m", hover + margin)?;
     ctx.output("in_depth_m", hover + straight_in)?;
     ctx.output("deep_m", hover + deep)?;
+    ctx.output("key_m", hover + key)?;
     ctx.output("park", tool_down_pose(park, std::f64::consts::FRAC_PI_2))?;
     Ok(())
 }
@@ -469,6 +471,11 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "Depth into the receptacle that counts as in, from the start point's height, m.",
             ),
             f(
+                "key_check_m",
+                "0.0008",
+                "Depth into the receptacle, from the start point's height, of a plug stopped on the key, m.",
+            ),
+            f(
                 "park_x_m",
                 "0.30",
                 "Where the TCP waits while the camera looks: x in B, m.",
@@ -491,6 +498,11 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "deep_m",
                 Float,
                 "How far below the start a TCP with the plug in deep enough is, m.",
+            ),
+            PortSpec::output(
+                "key_m",
+                Float,
+                "How far below the start a TCP with the plug on the key is, m.",
             ),
             PortSpec::output(
                 "in_depth_m",
