@@ -192,3 +192,51 @@ fn a_grasp_of_the_overmould_lifts_the_plug() {
         y1 - y0
     );
 }
+
+/// A plug held across its overmould and lowered into the board meets it: it
+/// slips up in the fingers (or stops the arm) instead of passing through it
+/// unfelt (a held plug is asleep; its contacts were once skipped).
+#[test]
+fn a_held_plug_pushed_into_the_board_meets_it() {
+    use cablebt_sim::physics::world::tcp_down_at;
+    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
+    let segments = 8;
+    let nodes = straight_nodes(Point3::new(0.2, 0.2, axis_z), Vector3::x(), segments);
+    let end = nodes[segments];
+    let mut setup = WorldSetup::bare(nodes);
+    setup.plug = true;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    let centre_x = end.x + 0.5 * ol;
+    setup.tcp_in_board = tcp_down_at(Vector3::new(centre_x, end.y, 0.003));
+    setup.gripper_width_m = 0.030;
+    let mut world = World::new(setup);
+    for _ in 0..300 {
+        world.step();
+    }
+    grasp_within(&mut world, 5.0, 1000);
+    assert!(world.plug_grip.held, "the overmould is not held");
+    // Down 2.5 mm at 5 mm/s: the finger tips stay 0.5 mm above the board, the
+    // plug's underside would go 2.5 mm into it.
+    let mut tcp = world.arm.physical_tcp_in_board();
+    let mut lowest_bottom = f64::MAX;
+    for step in 0..1000 {
+        if step < 500 {
+            tcp.translation.vector.z -= 0.005 * world.config.dt_s;
+        }
+        world.arm.stream(tcp);
+        world.step();
+        let s = world.snapshot().plug_shell_in_board.translation.vector.z;
+        lowest_bottom = lowest_bottom.min(s - axis_z);
+    }
+    println!(
+        "lowest underside of the plug {:.3} mm, held {}, protective stop {}",
+        lowest_bottom * 1e3,
+        world.plug_grip.held,
+        world.snapshot().protective_stop
+    );
+    assert!(
+        lowest_bottom > -0.0005,
+        "the held plug went {:.2} mm into the board",
+        -lowest_bottom * 1e3
+    );
+}
