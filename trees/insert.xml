@@ -77,7 +77,7 @@
         </Sequence>
       </RetryUntilSuccessful>
       <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
-      <GripperMoveTo name="release the plug" width_m="{open_width_m}" speed_m_per_s="0.4"/>
+      <GripperMoveTo name="release the plug" width_m="{release_width_m}" speed_m_per_s="0.05"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
@@ -229,6 +229,7 @@
       <input_port name="push_s" type="double" default="2.0">Longest final push, s.</input_port>
       <input_port name="insert_depth_m" type="double" default="0.0105">Depth below the contact that counts as inserted, m.</input_port>
       <input_port name="key_stop_depth_m" type="double" default="0.0006">Depth below the contact of a plug stopped on the key (wrong way round), m.</input_port>
+      <input_port name="release_width_m" type="double" default="0.06">Finger opening that lets go of the plug, wide of the cable above it, m.</input_port>
       <input_port name="ease_off_m" type="double" default="0.0005">Rise after the push before letting go, m (the fingers off the housing&apos;s top).</input_port>
       <input_port name="retreat_m" type="double" default="0.01">Withdrawal after a failed attempt, m.</input_port>
     </SubTree>
