@@ -300,6 +300,7 @@ impl NodeLibrary {
         crate::leaves::plan::register(&mut lib);
         crate::leaves::pivot::register(&mut lib);
         crate::leaves::slot::register(&mut lib);
+        crate::leaves::insert::register(&mut lib);
         crate::leaves::baseline::register(&mut lib);
         lib
     }

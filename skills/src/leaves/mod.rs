@@ -9,6 +9,7 @@
 //! | [`pivot`] | `WrapAboutPeg` |
 //! | [`plan`] | `PlanFollow`, `PlanPivot`, `PlanInsert`, `SampleNearPoint`, `AlwaysSuccess`, `AlwaysFailure` |
 //! | [`slot`] | `PlanSlot` |
+//! | [`insert`] | `LocatePlug`, `SpiralForceSearch`, `DepthReached`, `TurnHalfAbout` (the insertion's own) |
 //! | [`baseline`] | `GripperGrasp`, `PlanBaselineFollow`, `PlanBaselinePivot`, `PlanBaselineSlot`, `PlanBaselineInsert` (the open-loop baseline) |
 
 use cablebt_hw::{Rig, TactileState};
@@ -22,6 +23,7 @@ use crate::{NodeId, NodeStatus};
 pub mod arm;
 pub mod baseline;
 pub mod gripper;
+pub mod insert;
 pub mod pivot;
 pub mod plan;
 pub mod slot;

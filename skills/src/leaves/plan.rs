@@ -6,7 +6,8 @@
 //! (tool facing down, T's x along the cable) or points in the board frame B.
 
 use cablebt_core::Pose2D;
-use nalgebra::{Isometry3, Translation3, Vector2, Vector3};
+use cablebt_core::spec;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -163,15 +164,40 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
 
 fn plan_insert(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let socket: Pose2D = ctx.input("fixture")?;
-    let approach: f64 = ctx.input("approach_m")?;
-    let grasp_z: f64 = ctx.input("grasp_height_m")?;
-    let hover: f64 = ctx.input("hover_height_m")?;
+    let pitch: f64 = ctx.input("grasp_pitch_rad")?;
+    let depth: f64 = ctx.input("grasp_depth_m")?;
+    let hover: f64 = ctx.input("hover_m")?;
+    let margin: f64 = ctx.input("descend_margin_m")?;
+    let straight_in: f64 = ctx.input("straight_in_m")?;
+    let deep: f64 = ctx.input("deep_check_m")?;
+    let key: f64 = ctx.input("key_check_m")?;
+    let park = Vector3::new(
+        ctx.input("park_x_m")?,
+        ctx.input("park_y_m")?,
+        ctx.input("park_z_m")?,
+    );
+    let (_, tip_in_tool) = crate::leaves::insert::plug_in_tool(pitch, depth);
+    // Plug pointing down: with T's x down, T's y (across the fingers, the
+    // plug's wide side) along the socket's x, then the grasp's pitch about T's
+    // y turns the plug's axis (pitched in T) onto the vertical.
     let along = planar(socket.yaw);
-    // The cable arrives from the socket's -x side.
-    let pre = xy(&socket) - along * approach;
-    ctx.output("pregrasp", tool_down_pose(at(pre, grasp_z), socket.yaw))?;
-    ctx.output("above", tool_down_pose(at(xy(&socket), hover), socket.yaw))?;
-    ctx.output("descend_m", hover)?;
+    let x = -Vector3::z();
+    let y = Vector3::new(along.x, along.y, 0.0);
+    let base = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[
+        x,
+        y,
+        x.cross(&y),
+    ]));
+    let rot = base * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch);
+    let tip = at(xy(&socket), spec::connector::HEIGHT_M + hover);
+    let above = Isometry3::from_parts(Translation3::from(tip - rot * tip_in_tool), rot);
+    ctx.output("above", above)?;
+    ctx.output("tip_in_tool", tip_in_tool)?;
+    ctx.output("descend_m", hover + margin)?;
+    ctx.output("in_depth_m", hover + straight_in)?;
+    ctx.output("deep_m", hover + deep)?;
+    ctx.output("key_m", hover + key)?;
+    ctx.output("park", tool_down_pose(park, std::f64::consts::FRAC_PI_2))?;
     Ok(())
 }
 
@@ -392,30 +418,77 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     planner(
         lib,
         "PlanInsert",
-        "Plans the insertion primitive: the grasp near the connector and the pose above the socket.",
+        "Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket.",
         vec![
             PortSpec::input("fixture", P2, None, "The socket, in B."),
             f(
-                "approach_m",
-                "0.05",
-                "Where to grasp the cable, before the socket along its -x, m.",
+                "grasp_pitch_rad",
+                "0.17",
+                "Pitch of the plug's grasp about T's y, rad (as LocatePlug's).",
             ),
-            f("grasp_height_m", "0.006", "TCP height at the grasp, m."),
             f(
-                "hover_height_m",
-                "0.06",
-                "TCP height above the socket before descending, m.",
+                "grasp_depth_m",
+                "0.0015",
+                "Depth of the overmould's centre inside the finger tips, m (as LocatePlug's).",
             ),
+            f(
+                "hover_m",
+                "0.02",
+                "Plug tip's height above the housing's top before descending, m.",
+            ),
+            f(
+                "descend_margin_m",
+                "0.006",
+                "How far below the housing's top the descent may go, m.",
+            ),
+            f(
+                "straight_in_m",
+                "0.006",
+                "Depth into the receptacle that shows the plug went straight in, m.",
+            ),
+            f(
+                "deep_check_m",
+                "0.009",
+                "Depth into the receptacle that counts as in, from the start point's height, m.",
+            ),
+            f(
+                "key_check_m",
+                "0.0008",
+                "Depth into the receptacle, from the start point's height, of a plug stopped on the key, m.",
+            ),
+            f(
+                "park_x_m",
+                "0.30",
+                "Where the TCP waits while the camera looks: x in B, m.",
+            ),
+            f("park_y_m", "0.01", "... y in B, m."),
+            f("park_z_m", "0.25", "... z in B, m."),
             PortSpec::output(
-                "pregrasp",
+                "above",
                 Pose3,
-                "TCP pose at the grasp near the connector.",
+                "TCP pose with the plug pointing down above the socket.",
             ),
-            PortSpec::output("above", Pose3, "TCP pose above the socket."),
+            PortSpec::output("tip_in_tool", V3, "The plug's tip in T once grasped, m."),
             PortSpec::output(
                 "descend_m",
                 Float,
                 "Longest descent looking for contact, m.",
+            ),
+            PortSpec::output("park", Pose3, "TCP pose while the camera looks."),
+            PortSpec::output(
+                "deep_m",
+                Float,
+                "How far below the start a TCP with the plug in deep enough is, m.",
+            ),
+            PortSpec::output(
+                "key_m",
+                Float,
+                "How far below the start a TCP with the plug on the key is, m.",
+            ),
+            PortSpec::output(
+                "in_depth_m",
+                Float,
+                "How far below the start a TCP with the plug straight in is, m.",
             ),
         ],
         plan_insert,
