@@ -42,4 +42,6 @@ pub mod tick_cost;
 
 pub use config::{Backend, ControlConfig, ServerConfig};
 pub use error::{ApiError, ErrorKind};
-pub use service::{MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES, status_of};
+pub use service::{
+    CELL_BUSY_REASON, ERROR_DOMAIN, MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES, status_of,
+};

@@ -81,9 +81,28 @@ pub fn status_of(error: &ApiError) -> Status {
             let (message, violations) = invalid_task_status(errors);
             Status::with_error_details(code, message, ErrorDetails::with_bad_request(violations))
         }
+        ApiError::CellBusy { running, state } => {
+            // The orchestrator can watch or cancel the running one without
+            // parsing the message.
+            let metadata = std::collections::HashMap::from([
+                ("execution_id".to_owned(), running.clone()),
+                ("state".to_owned(), state.to_string()),
+            ]);
+            Status::with_error_details(
+                code,
+                error.to_string(),
+                ErrorDetails::with_error_info(CELL_BUSY_REASON, ERROR_DOMAIN, metadata),
+            )
+        }
         _ => Status::new(code, error.to_string()),
     }
 }
+
+/// The `google.rpc.ErrorInfo` domain of this service's errors.
+pub const ERROR_DOMAIN: &str = "cablebt.v1";
+/// The `google.rpc.ErrorInfo` reason of a refusal while another execution
+/// holds the cell; its metadata carry `execution_id` and `state`.
+pub const CELL_BUSY_REASON: &str = "CELL_BUSY";
 
 /// Problems a refusal's status message spells out; the rest are counted.
 const PROBLEMS_IN_MESSAGE: usize = 5;

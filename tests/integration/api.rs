@@ -436,6 +436,13 @@ async fn a_second_execution_is_refused_while_one_runs() {
         .unwrap_err();
     assert_eq!(busy.code(), Code::FailedPrecondition, "{busy:?}");
     assert!(busy.message().contains(&first), "{}", busy.message());
+    // The running execution's id as a structured detail.
+    let info = busy
+        .get_details_error_info()
+        .expect("a google.rpc.ErrorInfo detail");
+    assert_eq!(info.reason, cablebt::CELL_BUSY_REASON);
+    assert_eq!(info.domain, cablebt::ERROR_DOMAIN);
+    assert_eq!(info.metadata.get("execution_id"), Some(&first));
 
     client
         .cancel_execution(v1::CancelExecutionRequest {
