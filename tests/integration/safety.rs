@@ -101,7 +101,7 @@ fn a_cancelled_execution_ends_with_the_arm_stopped() {
     }
     cell.cancel(execution.id()).unwrap();
     assert_eq!(wait_until_ended(&execution), ExecutionState::Canceled);
-    let last = mock.arm.commands().last().map(|c| c.command.clone());
+    let last = mock.arm.commands().last().map(|c| c.command);
     assert_eq!(last, Some(ArmCommand::Stop));
     cell.shutdown();
 }
