@@ -61,7 +61,7 @@
               </Fallback>
             </Sequence>
             <ForceFailure>
-              <Fallback name="withdraw">
+              <Fallback name="withdraw or retreat">
                 <Sequence name="stopped on the key: wrong way round">
                   <Fallback name="stopped about 1 mm in">
                     <DepthReached name="1 mm below the contact" reference="{contact_pose}" depth_m="{key_stop_depth_m}"/>
