@@ -1,198 +1,24 @@
-//! insert (trees/insert.xml): let go of the cable, park clear of the camera,
-//! find the plug in the cloud (registered on the socket's housing), grasp its
-//! overmould, turn it down above the socket, then attempts from re-sampled
-//! start points.
-//!
-//! Checked here: the plug finder on a synthetic cloud (registration and axis);
-//! that without a plug in view the tree lets go, parks, looks and fails without
-//! moving on; and, against a scripted socket ([`Socket`]), the attempts: a
-//! spiral that never finds the opening re-samples the start up to
-//! `max_attempts` and fails; a plug the wrong way round stops on the key about
-//! 1 mm in, withdraws, turns half a turn and goes in; a latch on the force drop
-//! and the torque rise, then the push and the depth check.
+//! The insert tree's attempts against a scripted socket: re-sampling up to the
+//! bound, the wrong-way plug's half turn, the latch and the push.
 
 use std::sync::Arc;
 
-use cablebt_core::{Pose2D, frames};
+use cablebt_core::frames;
 use cablebt_hw::mock::{ArmCommand, GripperCommand, MockRig};
 use cablebt_hw::{Arm, ArmCall, PointCloud};
-use cablebt_skills::leaves::insert::{find_plug, plug_in_tool};
+use cablebt_skills::leaves::insert::plug_in_tool;
 use cablebt_skills::{NodeStatus, PortValue, Tree, TreeDef};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use parking_lot::Mutex;
 
-use super::{DT, displacement};
+use super::cloud;
 use crate::harness::{
     activations, arm_calls, count_reached, gripper_commands, holding_at, pad_from_gripper,
-    pose_literal, reached, run, run_hooked, shipped, streamed_in_board, tcp_in_board, tool_down_at,
+    pose_literal, reached, run_hooked, tcp_in_board, tool_down_at,
 };
+use crate::primitives::{DT, displacement};
 
 use ArmCall::{EndForceMode, SetForceMode, Stop, StreamPose};
-
-/// Points on a grid over an axis-aligned rectangle at a height, in B.
-fn patch(
-    centre: Vector2<f64>,
-    half: Vector2<f64>,
-    z: f64,
-    colour: [u8; 3],
-    out: &mut Vec<(Point3<f64>, [u8; 3])>,
-) {
-    let step = 0.002;
-    let (nx, ny) = (
-        (half.x / step).floor() as i32,
-        (half.y / step).floor() as i32,
-    );
-    for i in -nx..=nx {
-        for j in -ny..=ny {
-            let p = centre + Vector2::new(f64::from(i) * step, f64::from(j) * step);
-            out.push((Point3::new(p.x, p.y, z), colour));
-        }
-    }
-}
-
-/// A board with the socket's housing at `socket` and a plug whose overmould
-/// centre is at `plug` pointing along +x, all seen shifted by `error` (the
-/// camera's calibration error).
-fn cloud(
-    socket: Vector2<f64>,
-    plug: Vector2<f64>,
-    error: Vector3<f64>,
-) -> Vec<(Point3<f64>, [u8; 3])> {
-    use cablebt_core::spec;
-    let mut pts = Vec::new();
-    patch(
-        Vector2::new(0.3, 0.225),
-        Vector2::new(0.29, 0.22),
-        0.0,
-        spec::board::COLOUR,
-        &mut pts,
-    );
-    let [hx, hy] = spec::connector::HALF_EXTENTS_M;
-    let mut top = Vec::new();
-    patch(
-        socket,
-        Vector2::new(hx, hy),
-        spec::connector::HEIGHT_M,
-        spec::connector::COLOUR,
-        &mut top,
-    );
-    // The opening has no top face.
-    top.retain(|(p, _)| {
-        (p.x - socket.x).abs() > 0.5 * spec::connector::RECEPTACLE_X_M
-            || (p.y - socket.y).abs() > 0.5 * spec::connector::RECEPTACLE_Y_M
-    });
-    pts.extend(top);
-    let [ox, oy, ol] = spec::plug::OVERMOULD_SIZE_M;
-    let [sx, sy, sl] = spec::plug::SHELL_SIZE_M;
-    patch(
-        plug,
-        Vector2::new(0.5 * ol, 0.5 * ox),
-        oy,
-        spec::plug::OVERMOULD_COLOUR,
-        &mut pts,
-    );
-    patch(
-        plug + Vector2::new(0.5 * (ol + sl), 0.0),
-        Vector2::new(0.5 * sl, 0.5 * sx),
-        0.5 * oy + 0.5 * sy,
-        spec::plug::SHELL_COLOUR,
-        &mut pts,
-    );
-    pts.into_iter().map(|(p, c)| (p + error, c)).collect()
-}
-
-#[test]
-fn the_plug_finder_registers_on_the_housing_and_finds_the_axis() {
-    let socket = Pose2D {
-        x: 0.40,
-        y: 0.20,
-        yaw: 0.0,
-    };
-    let plug = Vector2::new(0.20, 0.30);
-    let error = Vector3::new(0.004, -0.003, 0.001);
-    let seen = find_plug(&cloud(Vector2::new(0.40, 0.20), plug, error), &socket).unwrap();
-    let off = (seen.overmould_centre - plug).norm();
-    println!(
-        "overmould centre off by {:.2} mm, axis ({:.3}, {:.3}), points {:?}, shift {:?}",
-        off * 1e3,
-        seen.axis.x,
-        seen.axis.y,
-        seen.points,
-        seen.shift
-    );
-    assert!(off < 0.001, "overmould centre {:.2} mm off", off * 1e3);
-    assert!(seen.axis.x > 0.99, "axis {:?}", seen.axis);
-    // Without the housing in view there is nothing to register on.
-    let mut no_housing = cloud(Vector2::new(0.40, 0.20), plug, error);
-    no_housing.retain(|(_, c)| *c != cablebt_core::spec::connector::COLOUR);
-    assert!(find_plug(&no_housing, &socket).is_err());
-}
-
-#[test]
-fn insert_lets_go_parks_looks_and_fails_without_a_plug_in_view() {
-    let mock = MockRig::new();
-    let start = tool_down_at(0.35, 0.20, 0.02, 0.0);
-    holding_at(&mock, &start);
-    mock.camera.set_cloud(PointCloud {
-        stamp_s: 0.0,
-        points_in_camera_m: Vec::new(),
-        colours: Vec::new(),
-        board_from_camera: frames::board_from_camera_nominal(),
-    });
-    let start = pose_literal(&start);
-    let ports = [
-        ("fixture", "0.40;0.20;0"),
-        ("prev_fixture", "0.20;0.20;0"),
-        ("next_fixture", "0.40;0.20;0"),
-        ("start_pose", start.as_str()),
-        ("end_pose", "{end}"),
-    ];
-    let (mut tree, def) = shipped(&mock, "insert", &ports);
-    let (status, _) = run(&mock, &mut tree, DT, 60.0);
-    assert_eq!(status, NodeStatus::Failure);
-    let trace = tree.drain_trace();
-    assert!(reached(
-        &trace,
-        &def,
-        "let go of the cable",
-        NodeStatus::Success
-    ));
-    assert!(reached(
-        &trace,
-        &def,
-        "clear of the camera",
-        NodeStatus::Success
-    ));
-    assert!(reached(&trace, &def, "find the plug", NodeStatus::Failure));
-    assert!(!reached(
-        &trace,
-        &def,
-        "above the plug",
-        NodeStatus::Success
-    ));
-    // The fingers opened to let go (and never closed again).
-    let g = gripper_commands(&mock);
-    assert!(
-        matches!(g.first(), Some(GripperCommand::MoveTo { width_m, .. }) if *width_m > 0.02),
-        "{g:?}"
-    );
-    assert!(
-        !g.iter().any(|c| matches!(c, GripperCommand::Grasp { .. })),
-        "{g:?}"
-    );
-    // The arm ended at the park pose, high above the near edge.
-    let last = streamed_in_board(&mock)
-        .last()
-        .map(|(_, p)| p.translation.vector);
-    let last = last.unwrap_or_else(Vector3::zeros);
-    println!("parked at ({:.3}, {:.3}, {:.3}) m", last.x, last.y, last.z);
-    assert!(
-        (last - Vector3::new(0.30, 0.01, 0.25)).norm() < 0.002,
-        "{last:?}"
-    );
-}
-
-// ---- The attempts, against a scripted socket ----
 
 /// The socket the scripted world has at (0.40, 0.20), along B's x, and the
 /// plug held by its overmould (the grasp's pitch and depth of the shipped
