@@ -5,7 +5,7 @@
 //!
 //! Checked here: the plug finder on a synthetic cloud (registration and axis);
 //! that without a plug in view the tree lets go, parks, looks and fails without
-//! moving on; and, against a scripted socket ([`Socket`]), the attempts: a
+//! moving on; and, against a scripted socket (`attempts::Socket`), the attempts: a
 //! spiral that never finds the opening re-samples the start up to
 //! `max_attempts` and fails; a plug the wrong way round stops on the key about
 //! 1 mm in, withdraws, turns half a turn and goes in; a latch on the force drop
