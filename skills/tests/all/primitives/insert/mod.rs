@@ -3,12 +3,15 @@
 //! overmould, turn it down above the socket, then attempts from re-sampled
 //! start points.
 //!
-//! The attempts (contact, spiral search, the depth check, the half turn on
-//! the key) are not yet scripted against the mock rig here: the mock's
-//! camera and tactile scripts for a held plug are still to be written. What
-//! is checked: the plug finder on a synthetic cloud (registration and axis),
-//! and that without a plug in view the tree lets go, parks, looks and fails
-//! without moving on.
+//! Checked here: the plug finder on a synthetic cloud (registration and axis);
+//! that without a plug in view the tree lets go, parks, looks and fails without
+//! moving on; and, against a scripted socket (`attempts::Socket`), the attempts: a
+//! spiral that never finds the opening re-samples the start up to
+//! `max_attempts` and fails; a plug the wrong way round stops on the key about
+//! 1 mm in, withdraws, turns half a turn and goes in; a latch on the force drop
+//! and the torque rise, then the push and the depth check.
+
+mod attempts;
 
 use cablebt_core::{Pose2D, frames};
 use cablebt_hw::PointCloud;
