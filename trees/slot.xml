@@ -17,7 +17,7 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="slot">
     <Sequence name="slot">
-      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" away="{away}" along="{along}"/>
+      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" away="{away}" along="{along}" side_m="{side_m}" board_height_m="{board_height_m}" lower_height_m="{lower_height_m}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <MoveToPose name="swing aside" target="{aside}" speed_m_per_s="{move_speed_m_per_s}"/>
       <MoveToPose name="down toward the board" target="{low}" speed_m_per_s="{move_speed_m_per_s}"/>
@@ -155,6 +155,9 @@
       <input_port name="pull_max_m" type="double" default="0.02">Longest pull, m.</input_port>
       <input_port name="slide_width_m" type="double" default="0.005">Widest opening while sliding along the cable, m.</input_port>
       <input_port name="move_speed_m_per_s" type="double" default="0.01">Speed of the slide and the moves over the walls, m/s.</input_port>
+      <input_port name="side_m" type="double" default="0.032">Distance beside the slot&apos;s axis of the slide along the cable on the board, m.</input_port>
+      <input_port name="board_height_m" type="double" default="0.001">TCP height of the slide on the board, m.</input_port>
+      <input_port name="lower_height_m" type="double" default="0.006">TCP height the firmly held cable is lowered to before loosening, m.</input_port>
       <input_port name="bottom_tolerance_m" type="double" default="0.003">How close above the end of the descent the TCP counts as at the bottom, m.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>
       <input_port name="torque_spike_nm" type="double" default="0.012">In-plane torque that means the cable hit a wall, N m.</input_port>
