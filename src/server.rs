@@ -67,6 +67,22 @@ pub async fn run_on_rig(
     serve_cell(listener, rig, SkillSet::standard()?, control, shutdown).await
 }
 
+/// As [`run_on_rig`], with the trees to run (the open-loop baseline, say).
+pub async fn run_on_rig_with(
+    listener: TcpListener,
+    rig: Rig,
+    skills: SkillSet,
+    control: ControlConfig,
+    shutdown: impl Future<Output = ()> + Send,
+) -> Result<(), ServeError> {
+    ServerConfig {
+        control,
+        ..ServerConfig::default()
+    }
+    .check()?;
+    serve_cell(listener, rig, skills, control, shutdown).await
+}
+
 /// As [`run_on_rig`], with the trees to run.
 async fn serve_cell(
     listener: TcpListener,

@@ -148,7 +148,7 @@ async fn invalid_task_is_refused_with_invalid_argument_naming_the_field_path() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn execution_runs_to_success_on_the_mock_and_watchers_replay_its_log() {
-    let server = TestServer::start().await;
+    let server = TestServer::start_succeeding().await;
     let mut client = server.client().await;
     let started = client
         .start_execution(start_request(example_task()))
@@ -541,6 +541,8 @@ async fn unknown_executions_are_not_found_and_skills_are_listed() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_watcher_that_does_not_read_never_holds_up_the_loop() {
+    // The tactile trees on the scripted mock: over a thousand events before
+    // the run ends (at the first pivot, whose peg the mock never lets it feel).
     let server = TestServer::start().await;
     let mut client = server.client().await;
     let id = client
@@ -570,14 +572,12 @@ async fn a_watcher_that_does_not_read_never_holds_up_the_loop() {
                 .into_inner()
                 .execution
                 .unwrap();
-            if execution.state() == v1::ExecutionState::Succeeded {
+            if matches!(
+                execution.state(),
+                v1::ExecutionState::Succeeded | v1::ExecutionState::Aborted
+            ) {
                 return execution;
             }
-            assert_ne!(
-                execution.state(),
-                v1::ExecutionState::Aborted,
-                "{execution:?}"
-            );
             tokio::time::sleep(std::time::Duration::from_millis(20)).await;
         }
     };

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use cablebt::ControlConfig;
-use cablebt::server::{ServeError, run_on_rig};
+use cablebt::server::{ServeError, run_on_rig_with};
 use cablebt_hw::mock::MockRig;
 use cablebt_hw::{ArmMode, GripperState, GripperStatus, TactileState};
 use cablebt_proto::v1;
@@ -57,11 +57,35 @@ impl TestServer {
 
     /// A server on `mock` with the loop settings `control`.
     pub async fn start_with(mock: MockRig, control: ControlConfig) -> TestServer {
+        TestServer::start_with_skills(mock, cablebt::plan::SkillSet::standard().unwrap(), control)
+            .await
+    }
+
+    /// A server running the open-loop baseline trees on a mock whose touch is
+    /// scripted ([`script_whole_task`]), its loop as fast as possible: a whole
+    /// task that runs to success on the mock. (The tactile trees wait on
+    /// signals of the simulated cell's physics, and the insertion on the
+    /// camera's view of the plug, which the mock does not have.)
+    pub async fn start_succeeding() -> TestServer {
+        TestServer::start_with_skills(
+            scripted_mock(),
+            cablebt::plan::SkillSet::baseline().unwrap(),
+            fast(),
+        )
+        .await
+    }
+
+    /// A server on `mock` running `skills` with the loop settings `control`.
+    pub async fn start_with_skills(
+        mock: MockRig,
+        skills: cablebt::plan::SkillSet,
+        control: ControlConfig,
+    ) -> TestServer {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let address = listener.local_addr().unwrap();
         let (shutdown, stop) = oneshot::channel::<()>();
         let rig = mock.rig();
-        let task = tokio::spawn(run_on_rig(listener, rig, control, async {
+        let task = tokio::spawn(run_on_rig_with(listener, rig, skills, control, async {
             let _ = stop.await;
         }));
         TestServer {
