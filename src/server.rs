@@ -59,12 +59,7 @@ pub async fn run_on_rig(
     control: ControlConfig,
     shutdown: impl Future<Output = ()> + Send,
 ) -> Result<(), ServeError> {
-    ServerConfig {
-        control,
-        ..ServerConfig::default()
-    }
-    .check()?;
-    serve_cell(listener, rig, SkillSet::standard()?, control, shutdown).await
+    run_on_rig_with(listener, rig, SkillSet::standard()?, control, shutdown).await
 }
 
 /// As [`run_on_rig`], with the trees to run (the open-loop baseline, say).

@@ -117,8 +117,11 @@ const MAX_VIOLATION_BYTES: usize = 4096;
 fn invalid_task_status(errors: &[cablebt_core::ValidationError]) -> (String, Vec<FieldViolation>) {
     // Validation's own count of what it left out, if it capped the list.
     let (listed, uncounted) = match errors.split_last() {
-        Some((last, rest)) if last.field == "task" => (rest, unlisted_count(&last.problem)),
-        _ => (errors, 0),
+        Some((last, rest)) => match cablebt_core::unlisted_count(last) {
+            Some(n) => (rest, n),
+            None => (errors, 0),
+        },
+        None => (errors, 0),
     };
     let shown: Vec<String> = listed
         .iter()
@@ -153,15 +156,6 @@ fn invalid_task_status(errors: &[cablebt_core::ValidationError]) -> (String, Vec
         ));
     }
     (message, violations)
-}
-
-/// The count in validation's last entry, "and N more problem(s) ...".
-fn unlisted_count(problem: &str) -> usize {
-    problem
-        .strip_prefix("and ")
-        .and_then(|rest| rest.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(0)
 }
 
 fn wire_task(task: Option<v1::Task>) -> Result<cablebt_core::Task, ApiError> {

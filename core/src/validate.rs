@@ -51,6 +51,19 @@ pub fn cap_problems(mut errors: Vec<ValidationError>) -> Vec<ValidationError> {
     errors
 }
 
+/// How many problems [`cap_problems`] left out, if `error` is the entry it
+/// added to say so.
+pub fn unlisted_count(error: &ValidationError) -> Option<usize> {
+    if error.field != "task" {
+        return None;
+    }
+    error
+        .problem
+        .strip_prefix("and ")
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+}
+
 /// The refusal of a route longer than [`MAX_ROUTE_FIXTURES`], if it is one.
 pub fn route_length_problem(len: usize) -> Option<ValidationError> {
     (len > MAX_ROUTE_FIXTURES).then(|| {
@@ -388,6 +401,8 @@ mod tests {
             capped[MAX_PROBLEMS].problem.starts_with("and 150 more"),
             "{capped:?}"
         );
+        assert_eq!(unlisted_count(&capped[MAX_PROBLEMS]), Some(150));
+        assert_eq!(unlisted_count(&capped[0]), None);
         assert_eq!(
             cap_problems(errors[..MAX_PROBLEMS].to_vec()).len(),
             MAX_PROBLEMS
