@@ -25,6 +25,7 @@ pub struct Condition {
 impl Leaf for Condition {
     fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         let (ok, detail) = (self.eval)(ctx)?;
+        tracing::trace!(target: "cablebt_skills::conditions", node = ctx.node_id, t_s = ctx.now_s, ok, %detail);
         ctx.set_detail(detail);
         Ok(if ok {
             NodeStatus::Success
