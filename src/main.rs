@@ -57,6 +57,7 @@ fn main() -> ExitCode {
             rate_hz,
             max_duration_s,
             verbose,
+            history_json,
         } => run(RunArgs {
             task,
             board,
@@ -66,6 +67,7 @@ fn main() -> ExitCode {
             rate_hz,
             max_duration_s,
             verbose,
+            history_json,
         }),
         Command::Sim {
             command: SimCommand::Render { board, seed, out },

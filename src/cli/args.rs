@@ -63,6 +63,11 @@ pub(crate) enum Command {
         /// Print every node status transition, not only the primitives.
         #[arg(long)]
         verbose: bool,
+        /// Also write the simulator's recorded physical history (one JSON
+        /// snapshot a line: time, cable centreline, plug, TCP, gripper, pad
+        /// contact) to this file, for plotting what happened.
+        #[arg(long)]
+        history_json: Option<PathBuf>,
     },
     /// The simulator.
     Sim {

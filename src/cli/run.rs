@@ -26,6 +26,7 @@ pub(crate) struct RunArgs {
     pub(crate) rate_hz: f64,
     pub(crate) max_duration_s: f64,
     pub(crate) verbose: bool,
+    pub(crate) history_json: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: RunArgs) -> Result<()> {
@@ -173,6 +174,14 @@ pub(crate) fn run(args: RunArgs) -> Result<()> {
             fixture.detail
         );
     }
+    if let Some(path) = &args.history_json {
+        write_history(path, outcome.history.samples())?;
+        println!(
+            "history: {} snapshots written to {}",
+            outcome.history_len,
+            path.display()
+        );
+    }
     match (&outcome.verdict.not_judged, &outcome.verdict.failure) {
         (Some(why), _) => println!("task: NOT JUDGED: {why}"),
         (None, None) => println!("task: SUCCESS"),
@@ -180,5 +189,22 @@ pub(crate) fn run(args: RunArgs) -> Result<()> {
             println!("task: FAILED, mode {}: {reason}", mode.letter())
         }
     }
+    Ok(())
+}
+
+/// Writes the recorded snapshots as JSON lines.
+fn write_history(path: &std::path::Path, samples: &[cablebt_sim::WorldSnapshot]) -> Result<()> {
+    use anyhow::Context;
+    use std::io::Write;
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    for snapshot in samples {
+        serde_json::to_writer(&mut out, snapshot)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        writeln!(out).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    out.flush()
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
