@@ -182,12 +182,17 @@ fn every_shipped_task_reads_and_round_trips_through_the_wire() {
 #[test]
 fn run_no_tactile_runs_the_baseline_to_the_referees_verdict() {
     let example = repo("examples/task.json");
+    let dir = std::env::temp_dir().join(format!("cablebt-cli-history-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let history = dir.join("history.jsonl");
     let out = cablebt(&[
         "run",
         example.to_str().unwrap(),
         "--no-tactile",
         "--seed",
         "1",
+        "--history-json",
+        history.to_str().unwrap(),
     ]);
     let stdout = text(&out.stdout);
     println!("{stdout}");
@@ -202,6 +207,31 @@ fn run_no_tactile_runs_the_baseline_to_the_referees_verdict() {
         !stdout.contains("Tactile"),
         "a baseline tree read touch: {stdout}"
     );
+    // The physical history, a snapshot a line, in time order, as many as the
+    // referee recorded.
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&history)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(
+        stdout.contains(&format!("history: {} snapshots written", lines.len())),
+        "{stdout}"
+    );
+    assert!(lines.len() > 10, "{} snapshots", lines.len());
+    let times: Vec<f64> = lines
+        .iter()
+        .map(|v| v["time_s"].as_f64().unwrap())
+        .collect();
+    assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+    assert!(
+        lines[0]["cable_centreline_in_board_m"]
+            .as_array()
+            .unwrap()
+            .len()
+            > 10
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
