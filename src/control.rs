@@ -174,6 +174,7 @@ fn run(
     let started = execution.begin(t0);
     let mut primitives_done = 0;
     let mut primitive_error: Option<cablebt_hw::HwError> = None;
+    let mut sampler = crate::inspect::sample::Sampler::new();
     let ending = loop {
         if !started || execution.cancel_requested() {
             break Ending {
@@ -228,6 +229,22 @@ fn run(
             }
         };
         execution.record_tick(tree.tick_count(), now_s, tree.drain_trace());
+        if sampler.due(now_s) {
+            // Watched like a tick: a read that hangs trips the watchdog too.
+            heartbeat.begin(tree.tick_count());
+            let sample = catch_unwind(AssertUnwindSafe(|| {
+                crate::inspect::sample::read(rig, now_s)
+            }));
+            heartbeat.end();
+            if heartbeat.tripped() {
+                return;
+            }
+            match sample {
+                Ok(Some(sample)) => execution.record_sample(now_s, sample),
+                Ok(None) => {}
+                Err(_) => sampler.switch_off(),
+            }
+        }
         // The last device error of the primitive running now: one that
         // finishes with success clears it.
         let done = execution.snapshot().progress.primitives_done;

@@ -12,7 +12,7 @@ use cablebt_proto::v1;
 use cablebt_skills::{NodeCategory, NodeInfo, NodeStatus, PortInfo, SkillInfo};
 
 use crate::events::{
-    Event, EventKind, ExecutionResult, ExecutionState, Fault, PrimitiveRef, Progress,
+    Event, EventKind, ExecutionResult, ExecutionState, Fault, PrimitiveRef, Progress, TactileSample,
 };
 use crate::execution::ExecutionSnapshot;
 
@@ -210,6 +210,28 @@ fn result_to_proto(r: &ExecutionResult) -> v1::ExecutionResult {
     }
 }
 
+fn sample_to_proto(s: &TactileSample) -> v1::TactileSample {
+    let tcp = s.tcp_position_in_base_m;
+    v1::TactileSample {
+        contact: s.contact,
+        normal_force_n: s.normal_force_n,
+        shear_x_n: s.shear_n.x,
+        shear_y_n: s.shear_n.y,
+        torque_nm: s.torque_nm,
+        contact_center_x_m: s.contact_center_m.x,
+        contact_center_y_m: s.contact_center_m.y,
+        contact_angle_rad: s.contact_angle_rad,
+        contact_area_m2: s.contact_area_m2,
+        markers_tracked: s.markers_tracked,
+        age_s: s.age_s,
+        gripper_width_m: s.gripper_width_m,
+        gripper_force_n: s.gripper_force_n,
+        tcp_x_m: tcp.map(|p| p.x),
+        tcp_y_m: tcp.map(|p| p.y),
+        tcp_z_m: tcp.map(|p| p.z),
+    }
+}
+
 /// The wire form of a recorded event.
 pub fn event_to_proto(event: &Event) -> v1::ExecutionEvent {
     use v1::execution_event::Event as E;
@@ -250,6 +272,7 @@ pub fn event_to_proto(event: &Event) -> v1::ExecutionEvent {
         }),
         EventKind::Progress(progress) => E::Progress(progress_to_proto(*progress)),
         EventKind::Finished(result) => E::Result(result_to_proto(result)),
+        EventKind::TactileSample(sample) => E::TactileSample(sample_to_proto(sample)),
     };
     v1::ExecutionEvent {
         sequence: event.sequence,

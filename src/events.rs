@@ -2,6 +2,7 @@
 //! gRPC edge converts to `cablebt.v1.ExecutionEvent`.
 
 use cablebt_skills::{NodeId, NodeStatus, PrimitiveInfo};
+use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Where an execution stands (ROS 2 action goal states).
@@ -204,6 +205,64 @@ pub enum EventKind {
     Progress(Progress),
     /// The execution ended; always the last event.
     Finished(ExecutionResult),
+    /// The tactile perception's readout, with the gripper and the TCP (about
+    /// ten a second of rig time while the tree runs).
+    TactileSample(TactileSample),
+}
+
+/// The tactile perception's readout at one tick, with the gripper's and the
+/// arm's state where they could be read. Pad frame P.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TactileSample {
+    /// Whether something (the cable) touches the pad.
+    pub contact: bool,
+    /// Normal (grip) force, N.
+    pub normal_force_n: f64,
+    /// Shear force on the gel, N, in P.
+    pub shear_n: Vector2<f64>,
+    /// In-plane torque, N m, positive counter-clockwise.
+    pub torque_nm: f64,
+    /// The contact ellipse's centre in P, m.
+    pub contact_center_m: Vector2<f64>,
+    /// The contact ellipse's major-axis angle from P's x toward y, rad.
+    pub contact_angle_rad: f64,
+    /// Contact area, m^2.
+    pub contact_area_m2: f64,
+    /// Markers matched to the reference grid in the newest frame.
+    pub markers_tracked: u32,
+    /// How old the tactile data was when read, s.
+    pub age_s: f64,
+    /// Opening between the fingers, m.
+    pub gripper_width_m: Option<f64>,
+    /// The gripper's grip force, N.
+    pub gripper_force_n: Option<f64>,
+    /// Measured TCP position in the robot base frame R, m.
+    pub tcp_position_in_base_m: Option<Vector3<f64>>,
+}
+
+impl TactileSample {
+    /// The sample of `tactile`, with the gripper's and the arm's state where
+    /// given.
+    pub fn of(
+        tactile: &cablebt_hw::TactileState,
+        gripper: Option<&cablebt_hw::GripperState>,
+        arm: Option<&cablebt_hw::ArmState>,
+    ) -> TactileSample {
+        TactileSample {
+            contact: tactile.contact,
+            normal_force_n: tactile.normal_force_n,
+            shear_n: tactile.shear_n,
+            torque_nm: tactile.torque_nm,
+            contact_center_m: tactile.contact_center_m,
+            contact_angle_rad: tactile.contact_angle_rad,
+            contact_area_m2: tactile.contact_area_m2,
+            markers_tracked: tactile.markers_tracked,
+            age_s: tactile.age_s,
+            gripper_width_m: gripper.map(|g| g.width_m),
+            gripper_force_n: gripper.map(|g| g.force_n),
+            tcp_position_in_base_m: arm.map(|a| a.tcp_in_base.translation.vector),
+        }
+    }
 }
 
 #[cfg(test)]

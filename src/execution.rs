@@ -418,6 +418,18 @@ impl Execution {
         }
     }
 
+    /// Records a tactile sample taken at rig time `now_s` and hands it to the
+    /// observers. Does nothing once the execution has ended (the final result
+    /// stays the last event).
+    pub(crate) fn record_sample(&self, now_s: f64, sample: crate::events::TactileSample) {
+        let mut log = self.log.lock();
+        if log.state.is_terminal() {
+            return;
+        }
+        self.record(&mut log, now_s, EventKind::TactileSample(sample));
+        self.forward(&mut log);
+    }
+
     /// Ends the execution in `state` (a terminal one), recording the state change
     /// and the final result. Does nothing if it has already ended.
     #[cfg_attr(not(test), allow(dead_code))]

@@ -31,6 +31,8 @@
 //! - [`recording`]: each execution's MCAP recording, for Foxglove.
 //! - [`storage`]: a cell's history, recordings and in-memory bound;
 //!   [`observe`]: how they follow an execution; [`ticks`]: tick timing.
+//! - [`inspect`]: live inspection (tactile samples in the event stream, the
+//!   `/inspect` web page).
 
 pub mod bench;
 pub mod config;
@@ -40,6 +42,7 @@ pub mod error;
 pub mod events;
 pub mod execution;
 pub mod history;
+pub mod inspect;
 pub mod observe;
 pub mod plan;
 pub mod recording;

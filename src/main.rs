@@ -37,6 +37,9 @@ fn main() -> ExitCode {
                     no_tactile,
                 },
         } => show_tree(&task, format, &TreeChoice { params, no_tactile }),
+        Command::Tree {
+            command: TreeCommand::Watch { execution, client },
+        } => cli::watch::watch(&client, execution),
         Command::Serve { listen, config } => serve(listen, config.as_deref()),
         Command::Hw {
             command: HwCommand::Probe { config },

@@ -154,7 +154,7 @@ impl tonic::service::Interceptor for TokenCheck {
 }
 
 /// Compares in time independent of where the bytes differ.
-fn same(a: &[u8], b: &[u8]) -> bool {
+pub(crate) fn same(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 

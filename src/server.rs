@@ -202,8 +202,9 @@ async fn serve_cell(
         builder = builder.tls_config(tls)?;
     }
     // The token guards the API and reflection; health stays open for probes.
-    let check = TokenCheck::new(security.token);
-    builder
+    let check = TokenCheck::new(security.token.clone());
+    let mut routes = tonic::service::Routes::builder();
+    routes
         .add_service(health_service)
         .add_service(InterceptedService::new(reflection_v1, check.clone()))
         .add_service(InterceptedService::new(reflection_v1alpha, check.clone()))
@@ -216,7 +217,16 @@ async fn serve_cell(
         .add_service(InterceptedService::new(
             crate::vision_service::server(),
             check,
-        ))
+        ));
+    // The inspection page and its JSON API share the port (HTTP/1.1 for
+    // browsers beside gRPC's HTTP/2), behind the same token.
+    let app = routes
+        .routes()
+        .into_axum_router()
+        .merge(crate::inspect::web::router(cell.clone(), security.token));
+    builder
+        .accept_http1(true)
+        .add_routes(app.into())
         .serve_with_incoming_shutdown(TcpListenerStream::new(listener), stop)
         .await?;
     let cell_at_end = cell.clone();

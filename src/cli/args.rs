@@ -144,6 +144,15 @@ pub(crate) enum TreeCommand {
         #[arg(long)]
         no_tactile: bool,
     },
+    /// Follows an execution's tree live in the terminal: node statuses, the
+    /// current primitive and fixture, progress and a tactile readout. q quits.
+    Watch {
+        /// The execution; the running one, else the newest, by default.
+        execution: Option<String>,
+        /// How to reach the server.
+        #[command(flatten)]
+        client: crate::cli::watch::ClientArgs,
+    },
 }
 
 #[derive(Debug, Subcommand)]

@@ -8,3 +8,4 @@ pub(crate) mod run;
 pub(crate) mod tactile;
 pub(crate) mod tasks;
 pub(crate) mod vision;
+pub(crate) mod watch;

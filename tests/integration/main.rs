@@ -14,6 +14,7 @@ mod faults;
 mod harness;
 mod history;
 mod hw_probe;
+mod inspect;
 mod limits;
 mod primitives_sim;
 mod recording;
