@@ -27,7 +27,7 @@ fn summary(execution: &Execution) -> Vec<String> {
         .iter()
         .filter_map(|e| match &e.kind {
             EventKind::StateChanged { state, .. } => Some(format!("state {state}")),
-            EventKind::NodeStatus { .. } => None,
+            EventKind::NodeStatus { .. } | EventKind::TactileSample(_) => None,
             EventKind::PrimitiveStarted { primitive } => {
                 Some(format!("start {}", primitive.fixture_id))
             }

@@ -39,11 +39,12 @@ impl Sampler {
         if self.off || self.due_s.is_some_and(|due| now_s + SCHEDULE_SLACK_S < due) {
             return false;
         }
-        let next = self.due_s.map_or(now_s, |due| due + self.period_s);
+        let next = self.due_s.unwrap_or(now_s) + self.period_s;
+        // A late tick starts the schedule again from now.
         self.due_s = Some(if next + SCHEDULE_SLACK_S < now_s {
             now_s + self.period_s
         } else {
-            next.max(now_s)
+            next
         });
         true
     }
