@@ -84,13 +84,14 @@ impl WatchModel {
             })
             .collect();
         nodes.sort_by_key(|n| n.id);
+        let primitives = tree.nodes.iter().filter(|n| n.primitive.is_some()).count();
         WatchModel {
             execution_id: execution_id.to_owned(),
             nodes,
             root_id: tree.root_id,
             state: v1::ExecutionState::Unspecified,
             primitives_done: 0,
-            primitives_total: 0,
+            primitives_total: u32::try_from(primitives).unwrap_or(u32::MAX),
             primitive: None,
             samples: VecDeque::new(),
             result: None,

@@ -143,7 +143,7 @@ fn attribute<'a>(dom: &'a str, name: &str) -> Option<&'a str> {
 }
 
 /// The status the DOM gives the node with id `id`.
-fn dom_status<'a>(dom: &'a str, id: u32) -> Option<&'a str> {
+fn dom_status(dom: &str, id: u32) -> Option<&str> {
     let key = format!("data-node-id=\"{id}\"");
     let at = dom.find(&key)?;
     let tag_end = dom[at..].find('>')? + at;
