@@ -22,7 +22,7 @@
       <LocatePlug name="find the plug" fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" approach_height_m="{lift_m}" grasp="{plug_grasp}" above="{plug_above}"/>
       <MoveToPose name="above the plug" target="{plug_above}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
       <MoveToPose name="down to the plug" target="{plug_grasp}" speed_m_per_s="0.02"/>
-      <CloseUntilGripForce name="grasp the overmould" force_n="{grip_force_n}"/>
+      <CloseUntilGripForce name="grasp the overmould" force_n="{grip_force_n}" grasp_force_n="{plug_grasp_force_n}"/>
       <MoveLine name="lift the plug" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
       <MoveToPose name="plug down above the socket" target="{above}" speed_m_per_s="0.05" angular_speed_rad_per_s="0.45"/>
       <RetryUntilSuccessful name="attempts, re-sampling the start" num_attempts="{max_attempts}">
@@ -35,7 +35,7 @@
               <ReadTension name="tare" tension_n="{tare_n}"/>
               <ReactiveFallback name="down until contact">
                 <TensionAbove name="force along the cable" threshold_n="{contact_force_n}" offset_n="{tare_n}"/>
-                <MoveLine name="down" direction="0;0;-1" distance_m="{descend_m}" speed_m_per_s="0.01"/>
+                <SpiralForceSearch name="down pressing" force_n="{press_force_n}" max_radius_m="0" compliant_speed_m_per_s="{descend_speed_m_per_s}" duration_s="{descend_s}"/>
               </ReactiveFallback>
               <ReadTcpPose name="contact" pose="{contact_pose}"/>
               <Fallback name="straight in, or explore">
@@ -48,6 +48,7 @@
                   <Sequence name="fell in">
                     <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
                     <TorqueSpike name="strong torque" sign="any" threshold_nm="{fell_in_torque_nm}"/>
+                    <DepthReached name="and dipped" reference="{contact_pose}" depth_m="{latch_dip_m}"/>
                   </Sequence>
                   <DepthReached name="sank in" reference="{contact_pose}" depth_m="{fell_in_depth_m}"/>
                   <ForceFailure>
@@ -213,6 +214,10 @@
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
       <input_port name="seed" type="int" default="0">Seed for re-sampling the start point.</input_port>
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force that ends the grasp of the overmould, N.</input_port>
+      <input_port name="plug_grasp_force_n" type="double" default="30.0">Gripper force holding the plug, N (firm: a light hold lets the plug slide and tilt in the fingers at the first touch).</input_port>
+      <input_port name="descend_speed_m_per_s" type="double" default="0.005">Speed limit of the force-controlled descent onto the housing, m/s.</input_port>
+      <input_port name="descend_s" type="double" default="6.0">Longest force-controlled descent, s.</input_port>
+      <input_port name="latch_dip_m" type="double" default="0.0002">Sinking below the contact that confirms the force drop and torque latch, m.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends the release, N.</input_port>
       <input_port name="open_width_m" type="double" default="0.03">Finger opening to let go of the cable, straddle the overmould and release it, m.</input_port>
       <input_port name="lift_m" type="double" default="0.05">Lift off the cable, and of the plug once grasped, m (also the approach height over it).</input_port>
