@@ -34,7 +34,10 @@
               <MoveLine name="settle on the way down" direction="0;0;-1" distance_m="0.004" speed_m_per_s="0.004"/>
               <ReadTension name="tare" tension_n="{tare_n}"/>
               <ReactiveFallback name="down until contact">
-                <TensionAbove name="force along the cable" threshold_n="{contact_force_n}" offset_n="{tare_n}"/>
+                <Sequence name="touched the housing">
+                  <DepthReached name="near the housing" reference="{attempt_start}" depth_m="{contact_gate_m}"/>
+                  <TensionAbove name="force along the cable" threshold_n="{contact_force_n}" offset_n="{tare_n}"/>
+                </Sequence>
                 <SpiralForceSearch name="down pressing" force_n="{press_force_n}" max_radius_m="0" compliant_speed_m_per_s="{descend_speed_m_per_s}" duration_s="{descend_s}"/>
               </ReactiveFallback>
               <ReadTcpPose name="contact" pose="{contact_pose}"/>
@@ -84,6 +87,8 @@
       </RetryUntilSuccessful>
       <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
       <GripperMoveTo name="release the plug" width_m="{release_width_m}" speed_m_per_s="0.05"/>
+      <ToolOffsetPose name="fingers back along their length" offset_in_tool="{back_off_in_tool}" pose="{backed_off}"/>
+      <MoveToPose name="back the fingers off plug and cable" target="{backed_off}" speed_m_per_s="0.02"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
@@ -199,6 +204,11 @@
       <input_port name="rate_threshold_nm_per_s" type="double" default="inf">Torque rate, N m/s (inf: ignore the rate).</input_port>
       <input_port name="sign" type="std::string" default="any">ccw (positive on screen), cw, or any.</input_port>
     </Condition>
+    <Action ID="ToolOffsetPose">
+      <MetadataFields><Metadata description="Writes the measured TCP pose moved by an offset given in the tool frame."/></MetadataFields>
+      <input_port name="offset_in_tool" type="Vector3">The offset, in T, m.</input_port>
+      <output_port name="pose" type="Pose3">The moved pose, in B.</output_port>
+    </Action>
     <Action ID="TurnHalfAbout">
       <MetadataFields><Metadata description="Turns a pose half a turn about the vertical through a point given in the pose&apos;s own frame."/></MetadataFields>
       <input_port name="pose" type="Pose3">The pose, in B.</input_port>
@@ -214,6 +224,8 @@
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
       <input_port name="seed" type="int" default="0">Seed for re-sampling the start point.</input_port>
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force that ends the grasp of the overmould, N.</input_port>
+      <input_port name="contact_gate_m" type="double" default="0.012">How far below the attempt's start a felt force may count as the housing, m.</input_port>
+      <input_port name="back_off_in_tool" type="Vector3" default="0;0;-0.03">Move of the opened fingers off the released plug, in T, m (back along their length: the cable leaves the overmould over a finger).</input_port>
       <input_port name="plug_grasp_force_n" type="double" default="30.0">Gripper force holding the plug, N (firm: a light hold lets the plug slide and tilt in the fingers at the first touch).</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.005">Speed limit of the force-controlled descent onto the housing, m/s.</input_port>
       <input_port name="descend_s" type="double" default="6.0">Longest force-controlled descent, s.</input_port>

@@ -385,6 +385,26 @@ impl Leaf for TurnHalfAbout {
     fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
 }
 
+/// Writes the measured TCP pose moved by an offset given in the tool frame T
+/// (the fingers backed off a released plug along their own length, say).
+#[derive(Default)]
+pub struct ToolOffsetPose;
+
+impl Leaf for ToolOffsetPose {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let offset: Vector3<f64> = ctx.input("offset_in_tool")?;
+        let tcp = ctx.tcp_in_board()?;
+        let moved = Isometry3::from_parts(
+            Translation3::from(tcp.translation.vector + tcp.rotation * offset),
+            tcp.rotation,
+        );
+        ctx.output("pose", moved)?;
+        Ok(NodeStatus::Success)
+    }
+
+    fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
+}
+
 pub(crate) fn register(lib: &mut NodeLibrary) {
     use PortType::{Float, Pose2D as P2, Pose3, Vector3 as V3};
     let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
@@ -425,6 +445,16 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             f("depth_m", "0.001", "Depth below the reference, m."),
         ],
         || Box::new(DepthReached),
+    ));
+    lib.add(NodeSpec::leaf(
+        "ToolOffsetPose",
+        NodeCategory::Action,
+        "Writes the measured TCP pose moved by an offset given in the tool frame.",
+        vec![
+            PortSpec::input("offset_in_tool", V3, None, "The offset, in T, m."),
+            PortSpec::output("pose", Pose3, "The moved pose, in B."),
+        ],
+        || Box::new(ToolOffsetPose),
     ));
     lib.add(NodeSpec::leaf(
         "TurnHalfAbout",
