@@ -198,17 +198,17 @@
       <input_port name="threshold_n" type="double" default="0.8">Tension above the tare, N.</input_port>
       <input_port name="offset_n" type="double" default="0">Tare subtracted first (from ReadTension), N.</input_port>
     </Condition>
+    <Action ID="ToolOffsetPose">
+      <MetadataFields><Metadata description="Writes the measured TCP pose moved by an offset given in the tool frame."/></MetadataFields>
+      <input_port name="offset_in_tool" type="Vector3">The offset, in T, m.</input_port>
+      <output_port name="pose" type="Pose3">The moved pose, in B.</output_port>
+    </Action>
     <Condition ID="TorqueSpike">
       <MetadataFields><Metadata description="Succeeds while the in-plane torque of the given sign, or its rate, exceeds a threshold."/></MetadataFields>
       <input_port name="threshold_nm" type="double" default="0.004">Torque, N m.</input_port>
       <input_port name="rate_threshold_nm_per_s" type="double" default="inf">Torque rate, N m/s (inf: ignore the rate).</input_port>
       <input_port name="sign" type="std::string" default="any">ccw (positive on screen), cw, or any.</input_port>
     </Condition>
-    <Action ID="ToolOffsetPose">
-      <MetadataFields><Metadata description="Writes the measured TCP pose moved by an offset given in the tool frame."/></MetadataFields>
-      <input_port name="offset_in_tool" type="Vector3">The offset, in T, m.</input_port>
-      <output_port name="pose" type="Pose3">The moved pose, in B.</output_port>
-    </Action>
     <Action ID="TurnHalfAbout">
       <MetadataFields><Metadata description="Turns a pose half a turn about the vertical through a point given in the pose&apos;s own frame."/></MetadataFields>
       <input_port name="pose" type="Pose3">The pose, in B.</input_port>
