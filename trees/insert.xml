@@ -51,7 +51,6 @@
                   <Sequence name="fell in">
                     <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
                     <TorqueSpike name="strong torque" sign="any" threshold_nm="{fell_in_torque_nm}"/>
-                    <DepthReached name="and dipped" reference="{contact_pose}" depth_m="{latch_dip_m}"/>
                   </Sequence>
                   <DepthReached name="sank in" reference="{contact_pose}" depth_m="{fell_in_depth_m}"/>
                   <ForceFailure>
@@ -229,7 +228,6 @@
       <input_port name="plug_grasp_force_n" type="double" default="30.0">Gripper force holding the plug, N (firm: a light hold lets the plug slide and tilt in the fingers at the first touch).</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.005">Speed limit of the force-controlled descent onto the housing, m/s.</input_port>
       <input_port name="descend_s" type="double" default="6.0">Longest force-controlled descent, s.</input_port>
-      <input_port name="latch_dip_m" type="double" default="0.0002">Sinking below the contact that confirms the force drop and torque latch, m.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends the release, N.</input_port>
       <input_port name="open_width_m" type="double" default="0.03">Finger opening to let go of the cable, straddle the overmould and release it, m.</input_port>
       <input_port name="lift_m" type="double" default="0.05">Lift off the cable, and of the plug once grasped, m (also the approach height over it).</input_port>

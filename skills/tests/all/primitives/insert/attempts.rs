@@ -371,7 +371,8 @@ fn insert_resamples_the_start_up_to_max_attempts_then_fails() {
     }
     // Each attempt touched the housing's top and explored under force control.
     let modes = force_modes(&mock);
-    assert_eq!(modes.len(), 4, "{modes:?}");
+    // Each attempt descends onto the housing and explores in force mode.
+    assert_eq!(modes.len(), 8, "{modes:?}");
     assert!(
         modes
             .iter()
@@ -510,13 +511,17 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
     let modes = force_modes(&mock);
     println!("force modes {modes:?}");
     let z_only = [false, false, true, false, false, false];
-    assert_eq!(modes, vec![(2.0, z_only), (3.0, z_only)]);
+    assert_eq!(modes, vec![(2.0, z_only), (2.0, z_only), (3.0, z_only)]);
     let calls = arm_calls(&mock);
     println!("arm calls {calls:?}");
     let from = calls.iter().position(|c| *c == SetForceMode).unwrap_or(0);
     assert_eq!(
         &calls[from..],
         &[
+            SetForceMode,
+            StreamPose,
+            EndForceMode,
+            Stop,
             SetForceMode,
             StreamPose,
             EndForceMode,
@@ -557,11 +562,20 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
         matches!(g.last(), Some(GripperCommand::MoveTo { width_m, .. }) | Some(GripperCommand::Release { width_m, .. }) if (*width_m - 0.06).abs() < 1e-9),
         "{g:?}"
     );
-    // The tip ended down the receptacle, the TCP eased off by 0.5 mm.
+    // The tip ended down the receptacle, the TCP eased off by 0.5 mm; the
+    // opened fingers then backed off 30 mm along their length (T's -z).
     let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
         panic!("no end pose")
     };
-    let tip_z = (end * Point3::from(tip_in_tool())).z;
+    let back = end.rotation * Vector3::new(0.0, 0.0, -0.03);
+    println!(
+        "backed off by ({:.1}, {:.1}, {:.1}) mm",
+        back.x * 1e3,
+        back.y * 1e3,
+        back.z * 1e3
+    );
+    assert!(back.z > 0.0, "backing off rises from the housing");
+    let tip_z = (end * Point3::from(tip_in_tool())).z - back.z;
     let below_face = cablebt_core::spec::connector::HEIGHT_M - tip_z;
     println!("tip {:.2} mm down the receptacle", below_face * 1e3);
     assert!(
