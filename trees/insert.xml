@@ -51,6 +51,7 @@
                   <Sequence name="fell in">
                     <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
                     <TorqueSpike name="strong torque" sign="any" threshold_nm="{fell_in_torque_nm}"/>
+                    <DepthReached name="and dipped" reference="{contact_pose}" depth_m="{latch_dip_m}"/>
                   </Sequence>
                   <DepthReached name="sank in" reference="{contact_pose}" depth_m="{fell_in_depth_m}"/>
                   <ForceFailure>
@@ -225,6 +226,7 @@
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force that ends the grasp of the overmould, N.</input_port>
       <input_port name="contact_gate_m" type="double" default="0.012">How far below the attempt's start a felt force may count as the housing, m.</input_port>
       <input_port name="back_off_in_tool" type="Vector3" default="0;0;-0.03">Move of the opened fingers off the released plug, in T, m (back along their length: the cable leaves the overmould over a finger).</input_port>
+      <input_port name="latch_dip_m" type="double" default="0.0002">Sinking below the contact that confirms the force drop and torque latch, m.</input_port>
       <input_port name="plug_grasp_force_n" type="double" default="30.0">Gripper force holding the plug, N (firm: a light hold lets the plug slide and tilt in the fingers at the first touch).</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.005">Speed limit of the force-controlled descent onto the housing, m/s.</input_port>
       <input_port name="descend_s" type="double" default="6.0">Longest force-controlled descent, s.</input_port>
