@@ -1,18 +1,17 @@
 //! The six standard boards rendered by the simulator with varied seeds:
-//! types, order and wraps exact and position under 3 mm for every fixture.
-//! Yaw: the target is 3 degrees; over 60 scenes (`sweep`) SLOT stays under
-//! it (max 2.5) but START and CONNECTOR yaws reach 3.4 and 4.4 degrees in a
-//! few scenes (7 of 60 over 3), so these tests hold yaw to 5 degrees and
-//! print every figure.
+//! types, order and wraps exact, position under 3 mm and yaw under 3
+//! degrees for every fixture. Over 60 scenes (`sweep`, seeds 1-10) the
+//! worst yaw errors are START 1.2, SLOT 1.0 and CONNECTOR 2.6 degrees.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers outside #[test] fns
 
 mod common;
 
-use common::{parse_and_compare, render};
+use cablebt_core::FixtureType;
+use common::{parse_and_compare, render, try_parse_and_compare};
 
-/// What these tests hold yaw to, deg (the target is 3; see the module doc).
-const YAW_BOUND_DEG: f64 = 5.0;
+/// What these tests hold yaw to, deg (the issue's target).
+const YAW_BOUND_DEG: f64 = 3.0;
 
 fn check_board(n: usize, seeds: &[u64]) {
     for &seed in seeds {
@@ -61,26 +60,76 @@ fn board6() {
 #[test]
 #[ignore]
 fn sweep() {
+    let mut yaws: Vec<(FixtureType, f64)> = Vec::new();
+    let mut worst_position_m: f64 = 0.0;
+    let mut over_target = 0;
+    let mut failed: Vec<String> = Vec::new();
     for n in 1..=6 {
         let mut worst = common::Errors::default();
-        let mut over_target = 0;
+        let mut over = 0;
         for seed in 1..=sweep_seeds() {
             let (scenario, scene) = render(n, seed);
-            let e = parse_and_compare(&format!("board{n} seed {seed}"), &scene, &scenario);
+            let e = match try_parse_and_compare(&format!("board{n} seed {seed}"), &scene, &scenario)
+            {
+                Ok(e) => e,
+                Err(m) => {
+                    println!("FAILED {m}");
+                    failed.push(m);
+                    continue;
+                }
+            };
             worst.max_position_m = worst.max_position_m.max(e.max_position_m);
             worst.max_yaw_rad = worst.max_yaw_rad.max(e.max_yaw_rad);
-            if e.max_yaw_rad > 3f64.to_radians() {
-                over_target += 1;
+            if e.max_yaw_rad > YAW_BOUND_DEG.to_radians() {
+                over += 1;
             }
+            yaws.extend(e.yaws_rad);
         }
         println!(
             "board{n} over seeds 1-{}: max position {:.2} mm, max yaw {:.2} deg, \
-             {over_target} scene(s) with a yaw over 3 deg",
+             {over} scene(s) with a yaw over {YAW_BOUND_DEG} deg",
             sweep_seeds(),
             worst.max_position_m * 1e3,
             worst.max_yaw_rad.to_degrees()
         );
+        worst_position_m = worst_position_m.max(worst.max_position_m);
+        over_target += over;
     }
+    for kind in [
+        FixtureType::Start,
+        FixtureType::Slot,
+        FixtureType::Connector,
+    ] {
+        let mut v: Vec<f64> = yaws
+            .iter()
+            .filter(|(k, _)| *k == kind)
+            .map(|(_, y)| y.to_degrees())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() {
+            continue;
+        }
+        let p95 = v[((v.len() - 1) as f64 * 0.95).round() as usize];
+        println!(
+            "{}: {} fixtures, yaw error max {:.2} deg, p95 {:.2} deg, median {:.2} deg",
+            kind.name(),
+            v.len(),
+            v[v.len() - 1],
+            p95,
+            v[v.len() / 2]
+        );
+    }
+    println!(
+        "all boards: max position {:.2} mm, {over_target} scene(s) with a yaw over {YAW_BOUND_DEG} deg, \
+         {} of {} parse(s) failed",
+        worst_position_m * 1e3,
+        failed.len(),
+        6 * sweep_seeds()
+    );
+    for m in &failed {
+        println!("  {m}");
+    }
+    assert!(failed.is_empty() && over_target == 0);
 }
 
 fn sweep_seeds() -> u64 {

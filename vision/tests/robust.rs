@@ -110,7 +110,7 @@ fn check(n: usize, seed: u64, p: Perturb, label: &str) {
     };
     let e = parse_and_compare(&format!("board{n} seed {seed}, {label}"), &scene, &scenario);
     assert!(e.max_position_m < 0.003, "{label}: {e:?}");
-    assert!(e.max_yaw_rad < 6f64.to_radians(), "{label}: {e:?}");
+    assert!(e.max_yaw_rad < 3f64.to_radians(), "{label}: {e:?}");
 }
 
 #[test]
@@ -205,5 +205,5 @@ fn the_arm_partly_in_view_of_the_goal_capture() {
         &scenario,
     );
     assert!(e.max_position_m < 0.003, "{e:?}");
-    assert!(e.max_yaw_rad < 6f64.to_radians(), "{e:?}");
+    assert!(e.max_yaw_rad < 3f64.to_radians(), "{e:?}");
 }

@@ -37,10 +37,12 @@ pub fn render(n: usize, seed: u64) -> (Scenario, Scene) {
 }
 
 /// Worst errors of a parse against the scenario's actual fixtures.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct Errors {
     pub max_position_m: f64,
     pub max_yaw_rad: f64,
+    /// Every yawed fixture's yaw error, rad, with its type.
+    pub yaws_rad: Vec<(FixtureType, f64)>,
 }
 
 fn angle_diff(a: f64, b: f64) -> f64 {
@@ -78,6 +80,7 @@ pub fn compare(parsed: &Parsed, scenario: &Scenario) -> Result<Errors, String> {
         } else {
             let y = angle_diff(f.pose.yaw, t.actual_pose.yaw).abs();
             e.max_yaw_rad = e.max_yaw_rad.max(y);
+            e.yaws_rad.push((t.kind, y));
         }
     }
     Ok(e)
@@ -85,14 +88,23 @@ pub fn compare(parsed: &Parsed, scenario: &Scenario) -> Result<Errors, String> {
 
 /// Parses and compares, printing the figures.
 pub fn parse_and_compare(label: &str, scene: &Scene, scenario: &Scenario) -> Errors {
+    try_parse_and_compare(label, scene, scenario).unwrap_or_else(|m| panic!("{m}"))
+}
+
+/// [`parse_and_compare`], a failed parse or a wrong route returned.
+pub fn try_parse_and_compare(
+    label: &str,
+    scene: &Scene,
+    scenario: &Scenario,
+) -> Result<Errors, String> {
     let parsed = parse_scene(scene, &scenario.task.board_id, &VisionParams::default())
-        .unwrap_or_else(|e| panic!("{label}: {e}"));
-    let e = compare(&parsed, scenario).unwrap_or_else(|m| panic!("{label}: {m}"));
+        .map_err(|e| format!("{label}: {e}"))?;
+    let e = compare(&parsed, scenario).map_err(|m| format!("{label}: {m}"))?;
     println!(
         "{label}: max position error {:.2} mm, max yaw error {:.2} deg, {:.0} ms",
         e.max_position_m * 1e3,
         e.max_yaw_rad.to_degrees(),
         parsed.elapsed_s * 1e3
     );
-    e
+    Ok(e)
 }
