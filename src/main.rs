@@ -94,8 +94,13 @@ fn main() -> ExitCode {
             command: BenchCommand::Primitives { sweep, rows },
         } => bench_primitives(&sweep, &rows),
         Command::Bench {
-            command: BenchCommand::Pipeline { boards, sweep },
-        } => bench_pipeline(&boards, &sweep),
+            command:
+                BenchCommand::Pipeline {
+                    boards,
+                    sweep,
+                    mode,
+                },
+        } => bench_pipeline(&boards, &sweep, mode),
         Command::Bench {
             command: BenchCommand::Merge { reports, json },
         } => bench_merge(&reports, json.as_deref()),

@@ -22,6 +22,7 @@ pub mod pipeline;
 pub mod primitives;
 mod trial;
 
+pub use pipeline::PARSE_FAILURE_MODE;
 pub use trial::{BenchRun, reason_class};
 
 /// The failure modes of the paper's Table II, as reports name them.
@@ -61,6 +62,25 @@ pub struct TrialRecord {
     /// own failure reason).
     #[serde(default)]
     pub execution: Option<String>,
+    /// How the trial's scene parsed (vision trials only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parse: Option<ParseCheck>,
+}
+
+/// A vision trial's parse, checked against the trial's true fixtures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParseCheck {
+    /// Types, order and wraps right and every pose within 3 mm and 3 degrees.
+    pub ok: bool,
+    /// Worst position error over the fixtures, m (NaN when it did not parse).
+    pub max_position_m: f64,
+    /// Worst yaw error over START, SLOTs and CONNECTOR, rad (NaN likewise).
+    pub max_yaw_rad: f64,
+    /// What is wrong with it, if anything (the parser's error for a failed
+    /// parse).
+    pub problem: Option<String>,
+    /// Time the parse took, s.
+    pub parse_s: f64,
 }
 
 /// Which part of a sweep this process runs.
@@ -223,6 +243,9 @@ pub struct Row {
     pub median_sim_time_s: f64,
     /// Median wall-clock time a trial, s.
     pub median_wall_time_s: f64,
+    /// Trials whose scene parsed right ([`ParseCheck::ok`]), vision rows only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parses_ok: Option<usize>,
 }
 
 /// A benchmark's report: its rows, how it was run, and every trial.
@@ -314,6 +337,12 @@ fn rows_of(trials: &[TrialRecord]) -> Vec<Row> {
                 failure_reasons,
                 median_sim_time_s: median(records.iter().map(|r| r.sim_time_s).collect()),
                 median_wall_time_s: median(records.iter().map(|r| r.wall_time_s).collect()),
+                parses_ok: records.iter().any(|r| r.parse.is_some()).then(|| {
+                    records
+                        .iter()
+                        .filter(|r| r.parse.as_ref().is_some_and(|p| p.ok))
+                        .count()
+                }),
             }
         })
         .collect()
@@ -406,12 +435,13 @@ impl Report {
         let _ = writeln!(
             out,
             "| {} | successes | A | B | C | D | median sim s | median wall s | most common failure |",
-            if self.benchmark == "pipeline" {
+            if self.benchmark.starts_with("pipeline") {
                 "board"
             } else {
                 "primitive"
             }
         );
+        let parses = self.rows.iter().any(|r| r.parses_ok.is_some());
         let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
         let mut total = (0, 0);
         let mut modes_total: BTreeMap<&str, usize> = BTreeMap::new();
@@ -456,6 +486,31 @@ impl Report {
                 m("D")
             );
         }
+        if parses {
+            let _ = writeln!(
+                out,
+                "\n| board | scenes parsed right (3 mm, 3 deg) | parse failures |"
+            );
+            let _ = writeln!(out, "|---|---|---|");
+            let mut total = (0, 0, 0);
+            for row in &self.rows {
+                let ok = row.parses_ok.unwrap_or(0);
+                let failed = row
+                    .failure_modes
+                    .get(PARSE_FAILURE_MODE)
+                    .copied()
+                    .unwrap_or(0);
+                total = (total.0 + ok, total.1 + row.trials, total.2 + failed);
+                let _ = writeln!(out, "| {} | {ok}/{} | {failed} |", row.name, row.trials);
+            }
+            if self.rows.len() > 1 {
+                let _ = writeln!(
+                    out,
+                    "| **all** | **{}/{}** | {} |",
+                    total.0, total.1, total.2
+                );
+            }
+        }
         out
     }
 }
@@ -488,6 +543,7 @@ mod tests {
             sim_time_s: spec.seed as f64,
             wall_time_s: 1.0,
             execution: None,
+            parse: None,
         }
     }
 

@@ -165,6 +165,7 @@ pub(crate) fn record(
                 .map(|r| format!(": {r}"))
                 .unwrap_or_default()
         )),
+        parse: None,
     }
 }
 
@@ -181,6 +182,7 @@ pub(crate) fn errored(spec: &TrialSpec, problem: String, started: Instant) -> Tr
         sim_time_s: 0.0,
         wall_time_s: started.elapsed().as_secs_f64(),
         execution: None,
+        parse: None,
     }
 }
 

@@ -200,6 +200,10 @@ pub(crate) enum BenchCommand {
         /// The folder of board files (task JSON).
         #[arg(long, default_value = "boards")]
         boards: PathBuf,
+        /// `gt` runs each board's own task; `vision` renders the trial's
+        /// scene, parses it and runs the parsed task on the true board.
+        #[arg(long, default_value = "gt")]
+        mode: cablebt::bench::pipeline::PipelineMode,
         #[command(flatten)]
         sweep: SweepArgs,
     },

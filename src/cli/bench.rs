@@ -213,9 +213,13 @@ pub(crate) fn bench_primitives(sweep: &SweepArgs, rows: &[String]) -> Result<()>
     print_report(&report, sweep.json.as_deref())
 }
 
-pub(crate) fn bench_pipeline(boards: &Path, sweep: &SweepArgs) -> Result<()> {
+pub(crate) fn bench_pipeline(
+    boards: &Path,
+    sweep: &SweepArgs,
+    mode: cablebt::bench::pipeline::PipelineMode,
+) -> Result<()> {
     let run = bench_run(sweep)?;
-    let report = cablebt::bench::pipeline::run(&run, boards)?;
+    let report = cablebt::bench::pipeline::run_mode(&run, boards, mode)?;
     print_report(&report, sweep.json.as_deref())
 }
 

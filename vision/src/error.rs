@@ -96,3 +96,26 @@ impl VisionError {
         }
     }
 }
+
+impl From<cablebt_cloud::CloudError> for VisionError {
+    fn from(e: cablebt_cloud::CloudError) -> Self {
+        match e {
+            cablebt_cloud::CloudError::Io { path, source } => Self::Io { path, source },
+            cablebt_cloud::CloudError::Format {
+                path,
+                field,
+                problem,
+            } => Self::Format {
+                path,
+                field,
+                problem,
+            },
+            // A variant the shared crate adds later: still a malformed file.
+            other => Self::Format {
+                path: std::path::PathBuf::new(),
+                field: "cloud".into(),
+                problem: other.to_string(),
+            },
+        }
+    }
+}

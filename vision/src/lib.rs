@@ -8,11 +8,13 @@
 //! passes them, with its type and pose, and each pivot's wrap direction.
 //!
 //! The steps, a module each:
-//! - [`io`]: PLY and PCD readers and the scene folder (`scene.json`).
+//! - [`io`]: the scene folder (`scene.json`) and its clouds, PLY or PCD as
+//!   `cablebt-cloud` reads them.
 //! - [`board`]: the board's plane and edges, which correct the calibrated
 //!   camera pose.
 //! - [`fixtures`]: colour filtering (HSV), Euclidean clustering ([`grid`]),
-//!   PCA of each cluster's top face for type and orientation.
+//!   PCA of each cluster's top face for type and orientation, the axis
+//!   sharpened by the fixture's vertical faces.
 //! - [`cable`]: the cable's white points, a Reeb-graph skeleton, the pieces
 //!   chained from START and completed by Coherent Point Drift ([`cpd`]),
 //!   then order, yaw and wrap read off the traced cable.

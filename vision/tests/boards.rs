@@ -68,7 +68,10 @@ fn sweep() {
         let mut worst = common::Errors::default();
         let mut over = 0;
         for seed in 1..=sweep_seeds() {
-            let (scenario, scene) = render(n, seed);
+            let (scenario, mut scene) = render(n, seed);
+            if nominal_camera() {
+                scene.board_from_camera = cablebt_core::frames::board_from_camera_nominal();
+            }
             let e = match try_parse_and_compare(&format!("board{n} seed {seed}"), &scene, &scenario)
             {
                 Ok(e) => e,
@@ -130,6 +133,13 @@ fn sweep() {
         println!("  {m}");
     }
     assert!(failed.is_empty() && over_target == 0);
+}
+
+/// With `CABLEBT_SWEEP_NOMINAL_CAMERA=1` the parser is given the camera's
+/// nominal mount instead of the calibrated pose (as `bench pipeline --mode
+/// vision` does).
+fn nominal_camera() -> bool {
+    std::env::var("CABLEBT_SWEEP_NOMINAL_CAMERA").is_ok_and(|v| v == "1")
 }
 
 fn sweep_seeds() -> u64 {

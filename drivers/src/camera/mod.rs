@@ -2,9 +2,7 @@
 //! package here, so a capture tool (the SDK's own, or Open3D's
 //! `o3d.io.write_point_cloud`) writes each scene as a PLY or PCD file into a
 //! folder, and [`FolderCamera`] polls that folder for the newest complete one.
-
-pub mod pcd;
-pub mod ply;
+//! The files are read by [`cablebt_cloud`] ([`read_cloud`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -16,65 +14,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parking_lot::Mutex;
 use serde::{Deserialize, Serialize};
 
-/// A cloud as read from a file, before it becomes a [`PointCloud`].
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct ScanCloud {
-    /// Points in the camera frame, the file's units.
-    pub points_m: Vec<[f32; 3]>,
-    /// sRGB colours, same order (white when the file has none).
-    pub colours: Vec<[u8; 3]>,
-}
-
-impl ScanCloud {
-    fn with_capacity(n: usize) -> ScanCloud {
-        ScanCloud {
-            points_m: Vec::with_capacity(n),
-            colours: Vec::with_capacity(n),
-        }
-    }
-}
-
-/// Why a file is not a cloud.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum CloudError {
-    /// The file cannot be read.
-    #[error("reading {path}: {detail}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The error.
-        detail: String,
-    },
-    /// The file is not a cloud this reader understands.
-    #[error("{format}: {detail}")]
-    Format {
-        /// PLY or PCD.
-        format: &'static str,
-        /// What is wrong.
-        detail: String,
-    },
-    /// The extension is neither `.ply` nor `.pcd`.
-    #[error("{0}: not a .ply or .pcd file")]
-    Extension(PathBuf),
-}
-
-/// Reads a `.ply` or `.pcd` file.
-pub fn read_cloud(path: &Path) -> Result<ScanCloud, CloudError> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let bytes = || {
-        std::fs::read(path).map_err(|e| CloudError::Io {
-            path: path.to_path_buf(),
-            detail: e.to_string(),
-        })
-    };
-    match ext.as_deref() {
-        Some("ply") => ply::parse_ply(&bytes()?),
-        Some("pcd") => pcd::parse_pcd(&bytes()?),
-        _ => Err(CloudError::Extension(path.to_path_buf())),
-    }
-}
+pub use cablebt_cloud::{Cloud, CloudError, read_cloud};
 
 /// A pose in the configuration: translation and rotation vector.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -280,7 +220,7 @@ impl Camera for FolderCamera {
         let points_in_camera_m = cloud
             .points_m
             .iter()
-            .map(|p| Point3::new(p[0] * s, p[1] * s, p[2] * s))
+            .map(|p| Point3::new(p.x * s, p.y * s, p.z * s))
             .collect();
         *self.last.lock() = Some(scene);
         Ok(PointCloud {

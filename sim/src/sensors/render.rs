@@ -26,7 +26,7 @@ use crate::scenario::{Stream, stream};
 use crate::sensors::camera::{
     CameraScene, DepthImage, KinectModel, Projection, dynamic_solids, static_solids,
 };
-use crate::sensors::ply::{ColouredPoints, PlyError, SceneFile, write_ply};
+use crate::sensors::ply::{PlyError, SceneFile, coloured_points, write_ply};
 use crate::snapshot::Scenario;
 
 /// Why a scene could not be rendered.
@@ -125,8 +125,8 @@ pub fn render_scenario(scenario: &Scenario, out_dir: &Path) -> Result<RenderRepo
     let goal_ply = out_dir.join("goal.ply");
     let scene_json = out_dir.join("scene.json");
     let top_view_png = out_dir.join("top_view.png");
-    write_ply(&empty_ply, &ColouredPoints::from(&empty))?;
-    write_ply(&goal_ply, &ColouredPoints::from(&goal_cloud))?;
+    write_ply(&empty_ply, &coloured_points(&empty))?;
+    write_ply(&goal_ply, &coloured_points(&goal_cloud))?;
     SceneFile::new(&empty.board_from_camera, "empty.ply", "goal.ply").write(&scene_json)?;
     let image = top_view(scenario, &goal_scene, TOP_VIEW_M_PER_PX);
     write_png(&top_view_png, &image)?;

@@ -1,12 +1,11 @@
 //! Reading clouds and scene folders.
 //!
-//! - [`ply`]: PLY, ascii or binary little-endian.
-//! - [`pcd`]: PCD, ascii or binary.
+//! - PLY (ascii or binary little-endian) and PCD (ascii or binary) come from
+//!   [`cablebt_cloud`], with its errors as [`VisionError::Format`] and
+//!   [`VisionError::Io`].
 //! - [`scene`]: a scene folder as `cablebt sim render` writes it (`scene.json`
 //!   with `board_from_camera`, `empty` and `goal`, and the two clouds).
 
-pub mod pcd;
-pub mod ply;
 pub mod scene;
 
 use std::path::Path;
@@ -14,26 +13,26 @@ use std::path::Path;
 use crate::cloud::Cloud;
 use crate::error::VisionError;
 
-pub use pcd::{parse_pcd, read_pcd};
-pub use ply::{parse_ply, read_ply, write_ply};
 pub use scene::{Scene, SceneFile, read_scene};
 
 /// Reads a cloud by its extension: `.ply` or `.pcd`.
 pub fn read_cloud(path: &Path) -> Result<Cloud, VisionError> {
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("ply") => read_ply(path),
-        Some("pcd") => read_pcd(path),
-        other => Err(format_error(
-            path,
-            "extension",
-            format!("{other:?} is neither .ply nor .pcd"),
-        )),
-    }
+    Ok(cablebt_cloud::read_cloud(path)?)
+}
+
+/// Parses the bytes of a PLY file; `path` only names it in errors.
+pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<Cloud, VisionError> {
+    Ok(cablebt_cloud::parse_ply(path, bytes)?)
+}
+
+/// Parses the bytes of a PCD file; `path` only names it in errors.
+pub fn parse_pcd(path: &Path, bytes: &[u8]) -> Result<Cloud, VisionError> {
+    Ok(cablebt_cloud::parse_pcd(path, bytes)?)
+}
+
+/// Writes `cloud` as a binary little-endian PLY.
+pub fn write_ply(path: &Path, cloud: &Cloud) -> Result<(), VisionError> {
+    Ok(cablebt_cloud::write_ply(path, cloud, None)?)
 }
 
 pub(crate) fn format_error(path: &Path, field: &str, problem: String) -> VisionError {
@@ -41,77 +40,6 @@ pub(crate) fn format_error(path: &Path, field: &str, problem: String) -> VisionE
         path: path.to_owned(),
         field: field.to_owned(),
         problem,
-    }
-}
-
-/// Property types of fixed size, as PLY and PCD name them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    /// A PLY type name.
-    pub(crate) fn parse(name: &str) -> Option<Self> {
-        Some(match name {
-            "char" | "int8" => Self::I8,
-            "uchar" | "uint8" => Self::U8,
-            "short" | "int16" => Self::I16,
-            "ushort" | "uint16" => Self::U16,
-            "int" | "int32" => Self::I32,
-            "uint" | "uint32" => Self::U32,
-            "float" | "float32" => Self::F32,
-            "double" | "float64" => Self::F64,
-            _ => return None,
-        })
-    }
-
-    /// A PCD `TYPE` letter and `SIZE`.
-    pub(crate) fn from_pcd(ty: char, size: usize) -> Option<Self> {
-        Some(match (ty, size) {
-            ('I', 1) => Self::I8,
-            ('U', 1) => Self::U8,
-            ('I', 2) => Self::I16,
-            ('U', 2) => Self::U16,
-            ('I', 4) => Self::I32,
-            ('U', 4) => Self::U32,
-            ('F', 4) => Self::F32,
-            ('F', 8) => Self::F64,
-            _ => return None,
-        })
-    }
-
-    pub(crate) fn size(self) -> usize {
-        match self {
-            Self::I8 | Self::U8 => 1,
-            Self::I16 | Self::U16 => 2,
-            Self::I32 | Self::U32 | Self::F32 => 4,
-            Self::F64 => 8,
-        }
-    }
-
-    /// The little-endian value at the start of `b` (which holds at least
-    /// `self.size()` bytes).
-    pub(crate) fn read_le(self, b: &[u8]) -> f64 {
-        let mut a = [0u8; 8];
-        a[..self.size()].copy_from_slice(&b[..self.size()]);
-        match self {
-            Self::I8 => f64::from(a[0] as i8),
-            Self::U8 => f64::from(a[0]),
-            Self::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
-            Self::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
-            Self::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Self::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Self::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Self::F64 => f64::from_le_bytes(a),
-        }
     }
 }
 

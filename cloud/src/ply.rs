@@ -1,4 +1,4 @@
-//! PLY reader: `ascii` or `binary_little_endian`, element `vertex` first, with
+//! PLY reader and writer. The reader takes `ascii` or `binary_little_endian`, element `vertex` first, with
 //! `x y z` (float or double) and `red green blue` (uchar; other integer types
 //! are clamped into 0..=255). Other fixed-size vertex properties are skipped;
 //! list properties in the vertex element are refused. Elements after the
@@ -8,21 +8,16 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
-use super::{Scalar, format_error};
-use crate::cloud::Cloud;
-use crate::error::VisionError;
+use crate::scalar::Scalar;
+use crate::{Cloud, CloudError, format_error, read_bytes};
 
 /// Reads a PLY file.
-pub fn read_ply(path: &Path) -> Result<Cloud, VisionError> {
-    let bytes = std::fs::read(path).map_err(|source| VisionError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    parse_ply(path, &bytes)
+pub fn read_ply(path: &Path) -> Result<Cloud, CloudError> {
+    parse_ply(path, &read_bytes(path)?)
 }
 
 /// Parses the bytes of a PLY file; `path` only names it in errors.
-pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<Cloud, VisionError> {
+pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<Cloud, CloudError> {
     let bad = |field: &str, problem: String| format_error(path, field, problem);
     let (header, body) = split_header(bytes, b"end_header")
         .ok_or_else(|| bad("end_header", "the header never ends".into()))?;
@@ -154,7 +149,7 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(path: &Path, props: &[(String, Scalar)]) -> Result<Self, VisionError> {
+    fn new(path: &Path, props: &[(String, Scalar)]) -> Result<Self, CloudError> {
         let index = |name: &str| props.iter().position(|(p, _)| p == name);
         let mut xyz = [0; 3];
         for (slot, name) in xyz.iter_mut().zip(["x", "y", "z"]) {
@@ -214,12 +209,13 @@ impl Layout {
     }
 }
 
-/// Writes `cloud` as a binary little-endian PLY (`float x y z`, `uchar red
-/// green blue`).
-pub fn write_ply(path: &Path, cloud: &Cloud) -> Result<(), VisionError> {
+/// The bytes of `cloud` as a binary little-endian PLY (`float x y z`,
+/// `uchar red green blue`), with a `comment` line if given.
+pub fn encode_ply(cloud: &Cloud, comment: Option<&str>) -> Vec<u8> {
     let n = cloud.len().min(cloud.colours.len());
+    let comment = comment.map_or_else(String::new, |c| format!("comment {c}\n"));
     let mut bytes = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {n}\nproperty float x\n\
+        "ply\nformat binary_little_endian 1.0\n{comment}element vertex {n}\nproperty float x\n\
          property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n\
          property uchar blue\nend_header\n"
     )
@@ -231,7 +227,12 @@ pub fn write_ply(path: &Path, cloud: &Cloud) -> Result<(), VisionError> {
         }
         bytes.extend_from_slice(c);
     }
-    std::fs::write(path, bytes).map_err(|source| VisionError::Io {
+    bytes
+}
+
+/// Writes `cloud` as a binary little-endian PLY ([`encode_ply`]).
+pub fn write_ply(path: &Path, cloud: &Cloud, comment: Option<&str>) -> Result<(), CloudError> {
+    std::fs::write(path, encode_ply(cloud, comment)).map_err(|source| CloudError::Io {
         path: path.to_owned(),
         source,
     })

@@ -8,18 +8,13 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
-use super::{Scalar, format_error};
-use crate::cloud::Cloud;
-use crate::error::VisionError;
-use crate::io::ply::split_header;
+use crate::ply::split_header;
+use crate::scalar::Scalar;
+use crate::{Cloud, CloudError, format_error, read_bytes};
 
 /// Reads a PCD file.
-pub fn read_pcd(path: &Path) -> Result<Cloud, VisionError> {
-    let bytes = std::fs::read(path).map_err(|source| VisionError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    parse_pcd(path, &bytes)
+pub fn read_pcd(path: &Path) -> Result<Cloud, CloudError> {
+    parse_pcd(path, &read_bytes(path)?)
 }
 
 /// How the colour is stored.
@@ -30,7 +25,7 @@ enum Colour {
 }
 
 /// Parses the bytes of a PCD file; `path` only names it in errors.
-pub fn parse_pcd(path: &Path, bytes: &[u8]) -> Result<Cloud, VisionError> {
+pub fn parse_pcd(path: &Path, bytes: &[u8]) -> Result<Cloud, CloudError> {
     let bad = |field: &str, problem: String| format_error(path, field, problem);
     let (header, body) =
         split_header(bytes, b"DATA").ok_or_else(|| bad("DATA", "missing".into()))?;
@@ -44,6 +39,12 @@ pub fn parse_pcd(path: &Path, bytes: &[u8]) -> Result<Cloud, VisionError> {
         .and_then(|s| s.lines().next())
         .unwrap_or("");
     let mode = data_line.split_whitespace().nth(1).unwrap_or("");
+    if !matches!(mode, "ascii" | "binary") {
+        return Err(bad(
+            "DATA",
+            format!("{mode:?} is not supported (ascii or binary)"),
+        ));
+    }
     let mut fields: Vec<String> = Vec::new();
     let mut sizes: Vec<usize> = Vec::new();
     let mut types: Vec<char> = Vec::new();
@@ -54,7 +55,7 @@ pub fn parse_pcd(path: &Path, bytes: &[u8]) -> Result<Cloud, VisionError> {
         let mut words = line.split_whitespace();
         let Some(key) = words.next() else { continue };
         let rest: Vec<&str> = words.collect();
-        let numbers = |key: &str| -> Result<Vec<usize>, VisionError> {
+        let numbers = |key: &str| -> Result<Vec<usize>, CloudError> {
             rest.iter()
                 .map(|w| {
                     w.parse::<usize>()
