@@ -282,3 +282,57 @@ pub fn run_mode(run: &BenchRun, dir: &Path, mode: PipelineMode) -> Result<Report
         }
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn truth_task(scenario: &Scenario) -> Task {
+        Task {
+            board_id: scenario.task.board_id.clone(),
+            route: scenario
+                .fixtures
+                .iter()
+                .map(|f| cablebt_core::Fixture {
+                    id: f.id.clone(),
+                    kind: Some(f.kind),
+                    pose: f.actual_pose,
+                    wrap: f.wrap,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn modes_parse_and_name_their_rows() {
+        assert_eq!("vision".parse(), Ok(PipelineMode::Vision));
+        assert_eq!("gt".parse(), Ok(PipelineMode::Gt));
+        let err = "sim".parse::<PipelineMode>().unwrap_err();
+        assert!(err.to_string().contains("--mode"), "{err}");
+        assert_eq!(PipelineMode::Vision.row("board1"), "board1 (vision)");
+        assert_eq!(PipelineMode::Vision.benchmark(), "pipeline-vision");
+        assert_eq!(PipelineMode::Gt.benchmark(), "pipeline");
+    }
+
+    #[test]
+    fn a_parse_is_right_only_within_the_bounds() {
+        let task =
+            read_task_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("boards/board1.json"))
+                .unwrap();
+        let scenario = Scenario::draw(&task, 3);
+        let exact = truth_task(&scenario);
+        assert!(check_parse(&exact, &scenario, 0.1).ok);
+        let mut turned = exact.clone();
+        turned.route[0].pose.yaw += 4f64.to_radians();
+        let check = check_parse(&turned, &scenario, 0.1);
+        println!("{check:?}");
+        assert!(!check.ok && check.problem.as_deref().unwrap_or("").contains("yaw"));
+        let mut moved = exact.clone();
+        moved.route[1].pose.x += 0.004;
+        assert!(!check_parse(&moved, &scenario, 0.1).ok);
+        let mut swapped = exact.clone();
+        swapped.route.swap(1, 2);
+        let check = check_parse(&swapped, &scenario, 0.1);
+        assert!(!check.ok && check.problem.as_deref().unwrap_or("").contains("order"));
+    }
+}
