@@ -63,6 +63,13 @@ impl v1::scene_parser_server::SceneParser for SceneParserService {
         request: Request<v1::ParseSceneRequest>,
     ) -> Result<Response<v1::ParseSceneResponse>, Status> {
         let request = request.into_inner();
+        if request.board_id.len() > cablebt_core::MAX_ID_BYTES {
+            return Err(crate::status_of(&crate::ApiError::TooLong {
+                field: "board_id",
+                len: request.board_id.len(),
+                max: cablebt_core::MAX_ID_BYTES,
+            }));
+        }
         let board_id = if request.board_id.is_empty() {
             "parsed".to_owned()
         } else {

@@ -1,8 +1,9 @@
 //! `cablebt demo`: the whole product in one command. A server on the simulated
 //! cell in this process (an ephemeral loopback port), the standard example
 //! board submitted over gRPC like any orchestrator would, a progress bar per
-//! primitive from the event stream, then the result and the referee's verdict
-//! on the physical state.
+//! primitive from the event stream, then the result, the referee's verdict
+//! on the physical state, and where the run's MCAP recording and the history
+//! database are (the configuration's defaults, under `./cablebt-data/`).
 
 use std::time::Duration;
 
@@ -26,18 +27,24 @@ pub(crate) fn demo(seed: u64) -> Result<()> {
         watchdog_periods: 250.0,
         ..cablebt::ControlConfig::default()
     };
+    // The history and the recordings where `cablebt serve` keeps them by default.
+    let config = cablebt::ServerConfig {
+        control,
+        ..cablebt::ServerConfig::default()
+    };
+    let history_path = config.history.path.clone();
     let runtime = tokio::runtime::Runtime::new().context("starting the async runtime")?;
-    let ended = runtime.block_on(async {
+    let (ended, recording) = runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
             .await
             .context("listening on loopback")?;
         let address = listener.local_addr()?;
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-        let server = tokio::spawn(cablebt::server::run_on_rig_with(
+        let server = tokio::spawn(cablebt::server::run_on_rig_configured(
             listener,
             simulated.rig.clone(),
             SkillSet::standard()?,
-            control,
+            config,
             async {
                 let _ = stopped.await;
             },
@@ -49,6 +56,7 @@ pub(crate) fn demo(seed: u64) -> Result<()> {
         );
         let ended = submit_and_watch(address, &board).await;
         let _ = stop.send(());
+        // The server's shutdown finishes the recording and closes the history.
         server.await.context("the server task")??;
         ended
     })?;
@@ -66,14 +74,35 @@ pub(crate) fn demo(seed: u64) -> Result<()> {
         }
     );
     judge(&simulated);
+    let recording = recording.context("the server recorded nothing for the execution")?;
+    let size_b = std::fs::metadata(&recording)
+        .with_context(|| format!("the recording {} is missing", recording.display()))?
+        .len();
+    println!(
+        "recording: {} ({:.1} MB, MCAP: open it in Foxglove)",
+        shown(&recording).display(),
+        size_b as f64 / 1e6
+    );
+    anyhow::ensure!(
+        history_path.exists(),
+        "the history database {} is missing",
+        history_path.display()
+    );
+    println!("history: {}", shown(&history_path).display());
     Ok(())
 }
 
-/// Submits `board`'s task and follows its events to the end, a bar per primitive.
+/// `path` made absolute (as it is when that fails).
+fn shown(path: &std::path::Path) -> std::path::PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned())
+}
+
+/// Submits `board`'s task and follows its events to the end, a bar per
+/// primitive; returns the result and the execution's recording path.
 async fn submit_and_watch(
     address: std::net::SocketAddr,
     board: &cablebt_core::Task,
-) -> Result<v1::ExecutionResult> {
+) -> Result<(v1::ExecutionResult, Option<std::path::PathBuf>)> {
     let channel = tonic::transport::Endpoint::from_shared(format!("http://{address}"))?
         .connect_timeout(Duration::from_secs(10))
         .connect()
@@ -94,6 +123,8 @@ async fn submit_and_watch(
         .execution
         .context("StartExecution returned no execution")?;
     println!("execution {} started", execution.id);
+    let recording = (!execution.recording_path.is_empty())
+        .then(|| std::path::PathBuf::from(&execution.recording_path));
     let mut stream = client
         .watch_execution(v1::WatchExecutionRequest {
             execution_id: execution.id.clone(),
@@ -150,7 +181,7 @@ async fn submit_and_watch(
                 for (_, (bar, _)) in by_node.drain() {
                     bar.finish_with_message("halted");
                 }
-                return Ok(result);
+                return Ok((result, recording));
             }
             _ => {}
         }

@@ -23,7 +23,7 @@ pub struct Page {
 /// The columns a snapshot is read from, in this order.
 const SNAPSHOT_COLUMNS: &str = "seq, id, request_id, board_id, recording_path, accepted_unix_s, \
      state, failure_reason, failure_mode, primitives_done, primitives_total, tick_count, \
-     started_at_s, elapsed_s, event_count, tick_stats_json";
+     started_at_s, elapsed_s, event_count, tick_stats_json, fault";
 
 /// Page tokens are the `seq` of the page's last row, with a prefix so a token
 /// of another kind is told apart.
@@ -168,6 +168,7 @@ struct RawRow {
     elapsed_s: f64,
     event_count: u64,
     tick_stats_json: Option<String>,
+    fault: Option<String>,
 }
 
 fn raw_row(r: &Row<'_>) -> rusqlite::Result<RawRow> {
@@ -188,6 +189,7 @@ fn raw_row(r: &Row<'_>) -> rusqlite::Result<RawRow> {
         elapsed_s: r.get(13)?,
         event_count: r.get(14)?,
         tick_stats_json: r.get(15)?,
+        fault: r.get(16)?,
     })
 }
 
@@ -198,12 +200,16 @@ impl RawRow {
             Some(json) => from_json::<StoredTicks>(&self.id, "tick_stats_json", json)?.into(),
             None => TickStats::default(),
         };
+        let fault = self
+            .fault
+            .as_deref()
+            .map(|name| super::schema::parse_fault(&self.id, name))
+            .transpose()?;
         Ok(ExecutionSnapshot {
             id: self.id,
             state,
             failure_reason: self.failure_reason,
-            // The fault code is kept in the event log's result (not a column).
-            fault: None,
+            fault,
             board_id: self.board_id,
             progress: Progress {
                 primitives_done: self.done,

@@ -5,6 +5,10 @@
 //!   listing and pages it; the state columns are rewritten as it runs.
 //! - `events`: its event log, one row an event (the event as JSON), keyed by
 //!   execution and sequence number.
+//!
+//! Version 2 added `executions.fault` (the fault code of an ABORTED end); a
+//! version 1 database gets the column on open, filled from each execution's
+//! final result in its log.
 
 use std::path::Path;
 use std::time::Duration;
@@ -12,10 +16,10 @@ use std::time::Duration;
 use rusqlite::{Connection, params};
 
 use super::{HistoryError, INTERRUPTED};
-use crate::events::{Event, EventKind, ExecutionResult, ExecutionState, Progress};
+use crate::events::{Event, EventKind, ExecutionResult, ExecutionState, Fault, Progress};
 
 /// The schema version this build writes (`PRAGMA user_version`).
-pub(super) const VERSION: i64 = 1;
+pub(super) const VERSION: i64 = 2;
 
 const TABLES: &str = "
 CREATE TABLE IF NOT EXISTS executions (
@@ -37,7 +41,8 @@ CREATE TABLE IF NOT EXISTS executions (
     started_at_s REAL,
     elapsed_s REAL NOT NULL DEFAULT 0,
     event_count INTEGER NOT NULL DEFAULT 0,
-    tick_stats_json TEXT
+    tick_stats_json TEXT,
+    fault TEXT
 );
 CREATE TABLE IF NOT EXISTS events (
     execution_id TEXT NOT NULL,
@@ -70,8 +75,73 @@ pub(super) fn open(path: &Path) -> Result<Connection, HistoryError> {
         });
     }
     connection.execute_batch(TABLES)?;
+    add_fault_column(&connection)?;
     connection.pragma_update(None, "user_version", VERSION)?;
     Ok(connection)
+}
+
+/// Adds the `fault` column to a version 1 table (which lacks it) and fills it
+/// from the final result in each ended execution's log.
+fn add_fault_column(connection: &Connection) -> Result<(), HistoryError> {
+    let has_fault = connection
+        .prepare("SELECT 1 FROM pragma_table_info('executions') WHERE name = 'fault'")?
+        .exists([])?;
+    if has_fault {
+        return Ok(());
+    }
+    let transaction = connection.unchecked_transaction()?;
+    transaction.execute("ALTER TABLE executions ADD COLUMN fault TEXT", [])?;
+    let finals: Vec<(String, String)> = {
+        let mut statement = transaction.prepare(
+            "SELECT e.id, v.event_json FROM executions e JOIN events v \
+             ON v.execution_id = e.id AND v.sequence = \
+             (SELECT MAX(sequence) FROM events WHERE execution_id = e.id) WHERE e.state = ?1",
+        )?;
+        let rows = statement.query_map(params![ExecutionState::Aborted.name()], |r| {
+            Ok((r.get(0)?, r.get(1)?))
+        })?;
+        rows.collect::<Result<_, _>>()?
+    };
+    let mut filled = 0;
+    for (id, json) in &finals {
+        let fault = serde_json::from_str::<Event>(json)
+            .ok()
+            .and_then(|e| match e.kind {
+                EventKind::Finished(result) => result.fault,
+                _ => None,
+            });
+        if let Some(fault) = fault {
+            transaction.execute(
+                "UPDATE executions SET fault = ?2 WHERE id = ?1",
+                params![id, fault_name(fault)],
+            )?;
+            filled += 1;
+        }
+    }
+    transaction.commit()?;
+    tracing::info!(
+        filled,
+        "history database upgraded to schema version {VERSION}: fault codes kept in a column"
+    );
+    Ok(())
+}
+
+/// A fault's stored name (its serde name: `protective_stop`, ...).
+pub(super) fn fault_name(fault: Fault) -> String {
+    serde_json::to_value(fault)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_else(|| format!("{fault:?}"))
+}
+
+/// A stored fault name back to the fault.
+pub(super) fn parse_fault(id: &str, name: &str) -> Result<Fault, HistoryError> {
+    serde_json::from_value(serde_json::Value::String(name.to_owned())).map_err(|_| {
+        HistoryError::Corrupt {
+            id: id.to_owned(),
+            problem: format!("unknown fault {name:?}"),
+        }
+    })
 }
 
 /// An unended execution's id, state, primitives done and total, ticks, start
@@ -141,7 +211,7 @@ pub(super) fn end_interrupted(connection: &Connection) -> Result<usize, HistoryE
                 state: ExecutionState::Aborted,
                 failure_reason: Some(INTERRUPTED.to_owned()),
                 // The process died: no device fault is known.
-                fault: Some(crate::events::Fault::Shutdown),
+                fault: Some(Fault::Shutdown),
                 progress,
                 tick_count: *tick_count,
                 elapsed_s: *elapsed_s,
@@ -162,8 +232,14 @@ pub(super) fn end_interrupted(connection: &Connection) -> Result<usize, HistoryE
         }
         transaction.execute(
             "UPDATE executions SET state = ?2, failure_reason = ?3, failure_mode = ?3, \
-             event_count = ?4 WHERE id = ?1",
-            params![id, ExecutionState::Aborted.name(), INTERRUPTED, next + 2],
+             event_count = ?4, fault = ?5 WHERE id = ?1",
+            params![
+                id,
+                ExecutionState::Aborted.name(),
+                INTERRUPTED,
+                next + 2,
+                fault_name(Fault::Shutdown)
+            ],
         )?;
         transaction.commit()?;
         tracing::warn!(execution = %id, was = %previous, "execution interrupted by the last process's end");

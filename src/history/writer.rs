@@ -115,7 +115,7 @@ fn commit(
             "UPDATE executions SET board_id = ?2, accepted_unix_s = ?3, state = ?4, \
              failure_reason = ?5, failure_mode = ?6, primitives_done = ?7, primitives_total = ?8, \
              tick_count = ?9, started_at_s = ?10, elapsed_s = ?11, event_count = ?12, \
-             tick_stats_json = ?13 WHERE id = ?1",
+             tick_stats_json = ?13, fault = ?14 WHERE id = ?1",
         )?;
         for (id, now) in latest {
             let ticks = super::queries::StoredTicks::from(now.tick_stats);
@@ -133,6 +133,7 @@ fn commit(
                 now.elapsed_s,
                 now.event_count,
                 to_json(id, &ticks)?,
+                now.fault.map(super::schema::fault_name),
             ])?;
         }
     }

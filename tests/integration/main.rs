@@ -9,14 +9,19 @@
 
 mod api;
 mod bench;
+mod bounds;
 mod cli;
+mod demo;
 mod faults;
 mod harness;
 mod history;
+mod history_faults;
 mod hw_probe;
 mod limits;
+mod load;
 mod primitives_sim;
 mod recording;
+mod safe_ends;
 mod safety;
 mod security;
 mod services;
