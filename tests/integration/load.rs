@@ -1,6 +1,7 @@
 //! The load test (`#[ignore]`, run by hand): 1,000 sequential short
-//! executions on a server with its history and recordings, 64 concurrent
-//! watchers on one of them. Prints the resident memory before, after 100 and
+//! executions (a two-fixture task on the scripted mock, baseline trees, each
+//! cut at 2 s of rig time by the loop's time limit) on a server with its
+//! history and recordings, 64 concurrent watchers on one of them. Prints the resident memory before, after 100 and
 //! after 1,000 executions and the tick duration p99 from the executions' tick
 //! statistics; asserts the memory held for finished executions is bounded and
 //! that every watcher saw the whole event stream, ending with the result.
@@ -26,6 +27,8 @@ const EXECUTIONS: usize = 1000;
 const WATCHERS: usize = 64;
 /// The execution (1-based) the watchers follow.
 const WATCHED: usize = 500;
+/// Each execution's time limit, s of rig time.
+const RIG_TIME_LIMIT_S: f64 = 2.0;
 /// Most the resident memory may grow from the 100th execution to the last, MB:
 /// what finished executions hold must not grow with their number.
 const MAX_GROWTH_MB: f64 = 64.0;
@@ -40,16 +43,18 @@ fn rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-/// The short task: the example board's first two fixtures and its connector
-/// (a follow, a slot and the insertion).
+/// The short task: the example board's start clamp and its connector moved
+/// 10 cm along from it (a follow and the insertion).
 fn short_task() -> v1::Task {
     let mut task = example_task();
     let last = task.route.len() - 1;
-    task.route = vec![
-        task.route[0].clone(),
-        task.route[1].clone(),
-        task.route[last].clone(),
-    ];
+    let start = task.route[0].clone();
+    let mut connector = task.route[last].clone();
+    if let (Some(s), Some(c)) = (&start.pose, &mut connector.pose) {
+        c.x = s.x + 0.10;
+        c.y = s.y;
+    }
+    task.route = vec![start, connector];
     task.board_id = "load".to_owned();
     task
 }
@@ -78,7 +83,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 #[ignore = "load test, run by hand (minutes)"]
 async fn load_1000_sequential_executions_with_64_watchers_on_one() {
     let dir = temp_dir("load");
-    let config = stored_config(&dir, fast());
+    // Short: each execution is cut at 2 s of rig time (500 ticks) by the
+    // loop's time limit; the whole task takes 55 s of rig time (2.6 s of wall
+    // time) on the mock.
+    let control = cablebt::ControlConfig {
+        max_duration_s: RIG_TIME_LIMIT_S,
+        ..fast()
+    };
+    let config = stored_config(&dir, control);
     let server = TestServer::start_configured(
         scripted_mock(),
         cablebt::plan::SkillSet::baseline().unwrap(),
@@ -126,11 +138,15 @@ async fn load_1000_sequential_executions_with_64_watchers_on_one() {
         let events = collect_events(&mut client, &id, 0).await;
         let result = final_result(&events);
         assert_eq!(
-            result.state(),
-            v1::ExecutionState::Succeeded,
+            (result.state(), result.fault_code()),
+            (v1::ExecutionState::Aborted, v1::FaultCode::FaultTimeLimit),
             "execution {n}: {}",
             result.failure_reason
         );
+        // The mock's own record of every command (a test device's log, not the
+        // server's memory) is emptied after each execution.
+        server.mock.arm.take_commands();
+        server.mock.gripper.take_commands();
         let execution = get(&mut client, &id).await;
         assert_eq!(execution.event_count, events.len() as u64);
         let stats = execution.tick_stats.unwrap_or_default();
@@ -206,7 +222,7 @@ async fn load_1000_sequential_executions_with_64_watchers_on_one() {
     assert_eq!(listed.executions.len(), 10);
     // The first execution is long out of memory; the history still answers.
     let first = get(&mut client, first_id.as_deref().unwrap()).await;
-    assert_eq!(first.state(), v1::ExecutionState::Succeeded);
+    assert_eq!(first.fault_code(), v1::FaultCode::FaultTimeLimit);
     assert!(
         rss_after - rss_100 < MAX_GROWTH_MB,
         "resident memory grew {:.1} MB from the 100th execution to the {EXECUTIONS}th",
