@@ -39,7 +39,10 @@ pub fn fast() -> ControlConfig {
         rate_hz: 250.0,
         realtime: false,
         max_duration_s: 600.0,
-        watchdog_periods: 250.0,
+        // 10 s: a panicking node's tick includes the panic hook, which with
+        // RUST_BACKTRACE=1 symbolises a debug build's backtrace for over a
+        // second on a loaded machine (the watchdog then fired first).
+        watchdog_periods: 2500.0,
     }
 }
 
