@@ -350,10 +350,16 @@ impl Runtime {
                     *done = 0;
                     *max = match self.read_int(id, "num_cycles") {
                         Ok(m) if m == -1 || m > 0 => m,
+                        // No cycles to run (a follow already at its target):
+                        // done without ticking the child, as BehaviorTree.CPP
+                        // v4 (which calls it SKIPPED; a Sequence goes on).
+                        Ok(0) => {
+                            return (Success, Some("num_cycles = 0: nothing to repeat".into()));
+                        }
                         Ok(m) => {
                             return (
                                 Failure,
-                                Some(format!("num_cycles = {m}; must be -1 or positive")),
+                                Some(format!("num_cycles = {m}; must be -1, 0 or positive")),
                             );
                         }
                         Err(e) => return (Failure, Some(e)),

@@ -263,6 +263,16 @@ fn repeat_runs_its_child_num_cycles_times() {
     let statuses = tick_n(&mut tree, 6, 0.01);
     assert_eq!(statuses.last(), Some(&Success));
     assert_eq!(script.starts("a"), 3);
+    // Zero cycles: done at once, the child never ticked (a follow that starts
+    // at its target: board4's START is 9 cm from its first slot).
+    let (mut tree, script, _) =
+        scripted_tree(r#"<Repeat num_cycles="0"><Act id="a" script="R,S"/></Repeat>"#);
+    assert_eq!(tick_n(&mut tree, 1, 0.01), vec![Success]);
+    assert_eq!(script.starts("a"), 0);
+    // A negative count other than -1 is refused.
+    let (mut tree, _, _) =
+        scripted_tree(r#"<Repeat num_cycles="-2"><Act id="a" script="S"/></Repeat>"#);
+    assert_eq!(tick_n(&mut tree, 1, 0.01), vec![Failure]);
 }
 
 #[test]
