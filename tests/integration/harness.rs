@@ -315,3 +315,16 @@ pub fn stored_config(dir: &std::path::Path, control: ControlConfig) -> cablebt::
     config.recordings.dir = dir.join("recordings");
     config
 }
+
+/// The execution `id` as GetExecution answers it.
+pub async fn get_execution(client: &mut SkillServerClient<Channel>, id: &str) -> v1::Execution {
+    client
+        .get_execution(v1::GetExecutionRequest {
+            execution_id: id.to_owned(),
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .execution
+        .unwrap()
+}

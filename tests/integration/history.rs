@@ -12,8 +12,8 @@ use tonic::Code;
 use tonic::transport::Channel;
 
 use crate::harness::{
-    TestServer, collect_events, example_task, fast, final_result, realtime, scripted_mock,
-    stored_config, temp_dir,
+    TestServer, collect_events, example_task, fast, final_result, get_execution, realtime,
+    scripted_mock, stored_config, temp_dir,
 };
 
 fn start(task: v1::Task, request_id: &str) -> v1::StartExecutionRequest {
@@ -21,18 +21,6 @@ fn start(task: v1::Task, request_id: &str) -> v1::StartExecutionRequest {
         task: Some(task),
         request_id: request_id.to_owned(),
     }
-}
-
-async fn get(client: &mut SkillServerClient<Channel>, id: &str) -> v1::Execution {
-    client
-        .get_execution(v1::GetExecutionRequest {
-            execution_id: id.to_owned(),
-        })
-        .await
-        .unwrap()
-        .into_inner()
-        .execution
-        .unwrap()
 }
 
 async fn list(
@@ -70,12 +58,12 @@ async fn history_answers_list_get_and_watch_after_a_restart() {
         assert_eq!(final_result(&events).state(), v1::ExecutionState::Succeeded);
         ids.push(id);
     }
-    let before = get(&mut client, &ids[1]).await;
+    let before = get_execution(&mut client, &ids[1]).await;
     server.stop().await;
 
     let server = TestServer::start_configured(scripted_mock(), baseline(), config).await;
     let mut client = server.client().await;
-    let after = get(&mut client, &ids[1]).await;
+    let after = get_execution(&mut client, &ids[1]).await;
     println!(
         "after the restart: {} {:?}, {} ticks, {} events, tick stats {:?}",
         after.id,
@@ -173,7 +161,7 @@ async fn a_repeated_request_id_returns_the_running_execution_with_its_progress()
     // Progress while it runs: the running primitive and the tick timing.
     let deadline = Instant::now() + Duration::from_secs(20);
     let running = loop {
-        let e = get(&mut client, &first).await;
+        let e = get_execution(&mut client, &first).await;
         if e.current_primitive.is_some() && e.tick_stats.as_ref().is_some_and(|t| t.count > 10) {
             break e;
         }
@@ -208,7 +196,7 @@ async fn a_repeated_request_id_returns_the_running_execution_with_its_progress()
         .unwrap();
     let result = final_result(&collect_events(&mut client, &first, 0).await);
     assert_eq!(result.state(), v1::ExecutionState::Canceled);
-    let ended = get(&mut client, &first).await;
+    let ended = get_execution(&mut client, &first).await;
     assert!(ended.current_primitive.is_none());
     assert!(
         !ended.failure_mode.is_empty(),
@@ -318,7 +306,7 @@ async fn an_execution_the_server_died_under_is_aborted_interrupted_after_a_resta
         .execution_id;
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
-        let e = get(&mut client, &id).await;
+        let e = get_execution(&mut client, &id).await;
         if e.state() == v1::ExecutionState::Executing && e.tick_count > 250 {
             break;
         }
@@ -327,14 +315,14 @@ async fn an_execution_the_server_died_under_is_aborted_interrupted_after_a_resta
     }
     // Past the recorder's once-a-second flush.
     tokio::time::sleep(Duration::from_millis(1200)).await;
-    let running = get(&mut client, &id).await;
+    let running = get_execution(&mut client, &id).await;
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     drop(client);
 
     let (mut child, address) = serve(&config).await;
     let mut client = connect(&address).await;
-    let after = get(&mut client, &id).await;
+    let after = get_execution(&mut client, &id).await;
     println!(
         "killed at tick >= {}; after the restart: {:?} {:?}, {} ticks, {} events",
         running.tick_count,

@@ -14,8 +14,8 @@ use tokio::task::JoinHandle;
 use tonic::transport::{Channel, Endpoint};
 
 use crate::harness::{
-    collect_events, example_task, fast, final_result, scripted_mock, start_request_for,
-    stored_config, temp_dir,
+    collect_events, example_task, fast, final_result, get_execution, scripted_mock,
+    start_request_for, stored_config, temp_dir,
 };
 
 /// A server with a history on a scripted mock with `config`'s faults injected.
@@ -67,18 +67,6 @@ impl FaultedServer {
     }
 }
 
-async fn get(client: &mut SkillServerClient<Channel>, id: &str) -> v1::Execution {
-    client
-        .get_execution(v1::GetExecutionRequest {
-            execution_id: id.to_owned(),
-        })
-        .await
-        .unwrap()
-        .into_inner()
-        .execution
-        .unwrap()
-}
-
 async fn listed(client: &mut SkillServerClient<Channel>, id: &str) -> v1::Execution {
     client
         .list_executions(v1::ListExecutionsRequest {
@@ -113,13 +101,13 @@ async fn a_faulted_execution_keeps_its_fault_code_across_a_restart() {
     let result = final_result(&events);
     assert_eq!(result.state(), v1::ExecutionState::Aborted);
     assert_eq!(result.fault_code(), v1::FaultCode::FaultProtectiveStop);
-    let before = get(&mut client, &id).await;
+    let before = get_execution(&mut client, &id).await;
     assert_eq!(before.fault_code(), v1::FaultCode::FaultProtectiveStop);
     server.stop().await;
 
     let server = FaultedServer::start(&config).await;
     let mut client = server.client().await;
-    let after = get(&mut client, &id).await;
+    let after = get_execution(&mut client, &id).await;
     let in_list = listed(&mut client, &id).await;
     println!(
         "after the restart: GetExecution {:?} {:?}, ListExecutions {:?} {:?}: {}",

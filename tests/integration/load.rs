@@ -13,12 +13,10 @@
 use std::time::Instant;
 
 use cablebt_proto::v1;
-use cablebt_proto::v1::skill_server_client::SkillServerClient;
-use tonic::transport::Channel;
 
 use crate::harness::{
-    TestServer, collect_events, example_task, fast, final_result, scripted_mock, start_request_for,
-    stored_config, temp_dir,
+    TestServer, collect_events, example_task, fast, final_result, get_execution, scripted_mock,
+    start_request_for, stored_config, temp_dir,
 };
 
 /// Executions run one after the other.
@@ -57,18 +55,6 @@ fn short_task() -> v1::Task {
     task.route = vec![start, connector];
     task.board_id = "load".to_owned();
     task
-}
-
-async fn get(client: &mut SkillServerClient<Channel>, id: &str) -> v1::Execution {
-    client
-        .get_execution(v1::GetExecutionRequest {
-            execution_id: id.to_owned(),
-        })
-        .await
-        .unwrap()
-        .into_inner()
-        .execution
-        .unwrap()
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -147,7 +133,7 @@ async fn load_1000_sequential_executions_with_64_watchers_on_one() {
         // server's memory) is emptied after each execution.
         server.mock.arm.take_commands();
         server.mock.gripper.take_commands();
-        let execution = get(&mut client, &id).await;
+        let execution = get_execution(&mut client, &id).await;
         assert_eq!(execution.event_count, events.len() as u64);
         let stats = execution.tick_stats.unwrap_or_default();
         p99s_s.push(stats.duration_p99_s);
@@ -221,7 +207,7 @@ async fn load_1000_sequential_executions_with_64_watchers_on_one() {
         .into_inner();
     assert_eq!(listed.executions.len(), 10);
     // The first execution is long out of memory; the history still answers.
-    let first = get(&mut client, first_id.as_deref().unwrap()).await;
+    let first = get_execution(&mut client, first_id.as_deref().unwrap()).await;
     assert_eq!(first.fault_code(), v1::FaultCode::FaultTimeLimit);
     assert!(
         rss_after - rss_100 < MAX_GROWTH_MB,
