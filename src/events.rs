@@ -161,6 +161,30 @@ pub struct Event {
     pub kind: EventKind,
 }
 
+impl Event {
+    /// A node's change of status as one line of a trace (`t = 12.34 s    name:
+    /// Running -> Success (detail)`), or `None` for other events.
+    pub fn node_line(&self) -> Option<String> {
+        match &self.kind {
+            EventKind::NodeStatus {
+                name,
+                previous,
+                status,
+                detail,
+                ..
+            } => Some(format!(
+                "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
+                self.time_s,
+                detail
+                    .as_deref()
+                    .map(|d| format!(" ({d})"))
+                    .unwrap_or_default()
+            )),
+            _ => None,
+        }
+    }
+}
+
 /// What happened.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]

@@ -190,3 +190,18 @@ fn run_trial_with(
         history,
     })
 }
+
+/// Writes recorded snapshots as JSON lines (one [`cablebt_sim::WorldSnapshot`]
+/// a line), for `cablebt run --history-json` and the benchmarks' traces.
+pub fn write_history(
+    path: &std::path::Path,
+    samples: &[cablebt_sim::WorldSnapshot],
+) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    for snapshot in samples {
+        serde_json::to_writer(&mut out, snapshot)?;
+        writeln!(out)?;
+    }
+    out.flush()
+}

@@ -134,7 +134,14 @@ fn run_task(
     let mut trial = SimTrial::of(run.options(board.task.clone(), spec.seed));
     trial.trees = run.trees();
     trial.params = run.params.clone();
-    let outcome = match run_trial_on_sim(task, &trial, |_| {}) {
+    let mut trace = run.trace();
+    trace.note(|| {
+        format!(
+            "board: {}",
+            serde_json::to_string(&board.task).unwrap_or_default()
+        )
+    });
+    let outcome = match run_trial_on_sim(task, &trial, |e| trace.record(e)) {
         Ok(o) => o,
         Err(e) => return errored(spec, e.to_string(), started),
     };
@@ -149,6 +156,7 @@ fn run_task(
         failure_mode: v.failure.as_ref().map(|f| f.0),
         reason,
     };
+    run.write_trace(spec, trace, &outcome, judged.reason.as_deref());
     record(spec, &outcome, judged, started)
 }
 

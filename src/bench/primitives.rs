@@ -310,7 +310,14 @@ pub fn run_trial(run: &BenchRun, spec: &TrialSpec) -> TrialRecord {
         params: run.params.clone(),
         hold_at_handoff: HELD_AFTER.contains(&spec.row.as_str()),
     };
-    let outcome = match run_trial_on_sim(&setup.board, &trial, |_| {}) {
+    let mut trace = run.trace();
+    trace.note(|| {
+        format!(
+            "board: {}",
+            serde_json::to_string(&setup.board).unwrap_or_default()
+        )
+    });
+    let outcome = match run_trial_on_sim(&setup.board, &trial, |e| trace.record(e)) {
         Ok(o) => o,
         Err(e) => return errored(spec, e.to_string(), started),
     };
@@ -324,6 +331,7 @@ pub fn run_trial(run: &BenchRun, spec: &TrialSpec) -> TrialRecord {
             reason: Some(format!("not judged: {e}")),
         },
     };
+    run.write_trace(spec, trace, &outcome, judged.reason.as_deref());
     record(spec, &outcome, judged, started)
 }
 

@@ -12,6 +12,28 @@ use crate::config::ControlConfig;
 use crate::run::{SimRunOptions, SimRunOutcome, TreeSet};
 use crate::simulation::TouchSource;
 
+/// The node transitions of one trial, when the sweep keeps traces.
+#[derive(Debug, Default)]
+pub(crate) struct TrialTrace {
+    lines: Option<Vec<String>>,
+}
+
+impl TrialTrace {
+    /// Keeps a line of its own (the board the trial runs on).
+    pub(crate) fn note(&mut self, line: impl FnOnce() -> String) {
+        if let Some(lines) = &mut self.lines {
+            lines.push(line());
+        }
+    }
+
+    /// Keeps `event`'s line (node transitions only).
+    pub(crate) fn record(&mut self, event: &crate::events::Event) {
+        if let (Some(lines), Some(line)) = (&mut self.lines, event.node_line()) {
+            lines.push(line);
+        }
+    }
+}
+
 /// How a benchmark sweep runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchRun {
@@ -31,6 +53,10 @@ pub struct BenchRun {
     pub control: ControlConfig,
     /// The trees' parameter file, or `None` for the shipped `trees/params.toml`.
     pub params: Option<PathBuf>,
+    /// Where each trial writes its trace, or nowhere: `ROW-seedS.log` (the
+    /// nodes' changes of status, then the referee's reason) and `ROW-seedS.jsonl`
+    /// (the simulator's recorded snapshots, as `cablebt run --history-json`).
+    pub trace_dir: Option<PathBuf>,
 }
 
 impl BenchRun {
@@ -52,6 +78,7 @@ impl BenchRun {
                 watchdog_periods: 250.0,
             },
             params: None,
+            trace_dir: None,
         }
     }
 
@@ -86,6 +113,54 @@ impl BenchRun {
             TreeSet::Tactile
         } else {
             TreeSet::Baseline
+        }
+    }
+
+    /// A trial's trace, kept only when the sweep writes traces.
+    pub(crate) fn trace(&self) -> TrialTrace {
+        TrialTrace {
+            lines: self.trace_dir.as_ref().map(|_| Vec::new()),
+        }
+    }
+
+    /// Writes `trace` of trial `spec` (its outcome's history and the
+    /// judgement's reason) to the trace folder; a failure to write is logged,
+    /// never fatal to the sweep.
+    pub(crate) fn write_trace(
+        &self,
+        spec: &TrialSpec,
+        trace: TrialTrace,
+        outcome: &SimRunOutcome,
+        reason: Option<&str>,
+    ) {
+        let (Some(dir), Some(mut lines)) = (&self.trace_dir, trace.lines) else {
+            return;
+        };
+        let stem = dir.join(format!("{}-seed{}", spec.row, spec.seed));
+        lines.push(format!(
+            "execution: {} after {:.2} s simulated{}",
+            outcome.execution.state,
+            outcome.execution.elapsed_s,
+            outcome
+                .execution
+                .failure_reason
+                .as_deref()
+                .map(|r| format!(": {r}"))
+                .unwrap_or_default()
+        ));
+        lines.push(format!("referee: {}", reason.unwrap_or("success")));
+        let log = stem.with_extension("log");
+        let jsonl = stem.with_extension("jsonl");
+        let written = std::fs::create_dir_all(dir)
+            .and_then(|()| std::fs::write(&log, lines.join("\n") + "\n"))
+            .and_then(|()| crate::run::write_history(&jsonl, outcome.history.samples()));
+        if let Err(e) = written {
+            tracing::warn!(
+                "cannot write the trace of {} seed {} to {}: {e}",
+                spec.row,
+                spec.seed,
+                dir.display()
+            );
         }
     }
 

@@ -280,6 +280,10 @@ pub(crate) struct SweepArgs {
     /// The trees' parameter file (TOML); the shipped trees/params.toml by default.
     #[arg(long)]
     pub(crate) params: Option<PathBuf>,
+    /// Writes each trial's trace here: ROW-seedS.log (node transitions, the
+    /// referee's reason) and ROW-seedS.jsonl (the simulator's snapshots).
+    #[arg(long)]
+    pub(crate) trace_dir: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]

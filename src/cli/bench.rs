@@ -178,6 +178,7 @@ pub(crate) fn bench_run(sweep: &SweepArgs) -> Result<cablebt::bench::BenchRun> {
         run.threads = threads;
     }
     run.control.max_duration_s = sweep.max_sim_s;
+    run.trace_dir = sweep.trace_dir.clone();
     if let Some(params) = &sweep.params {
         // Refused once here, naming the key, rather than in every trial.
         SkillSet::choose(!sweep.no_tactile, Some(params))?;

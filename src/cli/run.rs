@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use cablebt::ServerConfig;
 
 use super::args::Touch;
@@ -105,23 +105,11 @@ pub(crate) fn run(args: RunArgs) -> Result<()> {
                 );
                 bar.inc(1);
             }
-            EventKind::NodeStatus {
-                name,
-                previous,
-                status,
-                detail,
-                ..
-            } if args.verbose => say(
-                &bar,
-                format!(
-                    "t = {:7.2} s    {name}: {previous:?} -> {status:?}{}",
-                    event.time_s,
-                    detail
-                        .as_deref()
-                        .map(|d| format!(" ({d})"))
-                        .unwrap_or_default()
-                ),
-            ),
+            EventKind::NodeStatus { .. } if args.verbose => {
+                if let Some(line) = event.node_line() {
+                    say(&bar, line)
+                }
+            }
             _ => {}
         })?;
     bar.finish_and_clear();
@@ -175,7 +163,8 @@ pub(crate) fn run(args: RunArgs) -> Result<()> {
         );
     }
     if let Some(path) = &args.history_json {
-        write_history(path, outcome.history.samples())?;
+        cablebt::run::write_history(path, outcome.history.samples())
+            .with_context(|| format!("cannot write {}", path.display()))?;
         println!(
             "history: {} snapshots written to {}",
             outcome.history_len,
@@ -189,22 +178,5 @@ pub(crate) fn run(args: RunArgs) -> Result<()> {
             println!("task: FAILED, mode {}: {reason}", mode.letter())
         }
     }
-    Ok(())
-}
-
-/// Writes the recorded snapshots as JSON lines.
-fn write_history(path: &std::path::Path, samples: &[cablebt_sim::WorldSnapshot]) -> Result<()> {
-    use anyhow::Context;
-    use std::io::Write;
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut out = std::io::BufWriter::new(file);
-    for snapshot in samples {
-        serde_json::to_writer(&mut out, snapshot)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        writeln!(out).with_context(|| format!("cannot write {}", path.display()))?;
-    }
-    out.flush()
-        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }

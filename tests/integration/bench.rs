@@ -69,9 +69,20 @@ fn bench_primitives_runs_a_trial_of_a_row_and_writes_the_json_table() {
         "2",
         "--json",
         json.to_str().unwrap(),
+        "--trace-dir",
+        dir.join("trace").to_str().unwrap(),
     ]);
     println!("{stdout}");
     assert!(stdout.contains("| primitive | successes |"), "{stdout}");
+    // The trial's trace: the board, the nodes' transitions, the referee; and
+    // the simulator's snapshots, one JSON object a line.
+    let log = std::fs::read_to_string(dir.join("trace/slot-seed3.log")).unwrap();
+    assert!(log.starts_with("board: {"), "{log}");
+    assert!(log.contains("PlanSlot: Idle -> Success"), "{log}");
+    assert!(log.contains("\nreferee: "), "{log}");
+    let snapshots = std::fs::read_to_string(dir.join("trace/slot-seed3.jsonl")).unwrap();
+    let first: serde_json::Value = serde_json::from_str(snapshots.lines().next().unwrap()).unwrap();
+    assert!(first.get("tcp_in_board").is_some(), "{first}");
     assert!(stdout.contains("| slot | "), "{stdout}");
     let report = read(&json);
     assert_eq!(report.benchmark, "primitives");
