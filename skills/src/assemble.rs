@@ -35,6 +35,9 @@ pub fn primitive_for(kind: FixtureType) -> &'static str {
     }
 }
 
+/// The ID of the subtree run between two primitives (trees/retension.xml).
+pub const RETENSION_TREE_ID: &str = "retension";
+
 /// The ID of an assembled task's main tree.
 pub const TASK_TREE_ID: &str = "task";
 
@@ -84,6 +87,9 @@ pub fn assemble_with(
     }
     let mut body = String::new();
     let mut entries = Vec::new();
+    // Whether each child after the first `ReadTcpPose` is a primitive (or a
+    // re-tension between two).
+    let mut children: Vec<bool> = Vec::new();
     // The planned route's length from the clamp's exit to each entry's previous
     // fixture (through the fixtures' centres), for trees that plan from it.
     let mut arc_to_prev = 0.0;
@@ -146,7 +152,26 @@ pub fn assemble_with(
         for (k, v) in trees.subtree_params(primitive) {
             attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
         }
+        // Between two primitives of this tree, the re-tension (when the
+        // library has one: the baseline has no tactile condition to run it).
+        if i > first {
+            if let Some(declared) = trees.subtree_ports(RETENSION_TREE_ID) {
+                let mut attrs = String::new();
+                if declared.iter().any(|p| p.name == "prev_fixture") {
+                    attrs.push_str(&format!(" prev_fixture=\"{}\"", escape(&pose_text(prev))));
+                }
+                for (k, v) in trees.subtree_params(RETENSION_TREE_ID) {
+                    attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
+                }
+                body.push_str(&format!(
+                    "      <SubTree ID=\"{RETENSION_TREE_ID}\" name=\"{}\"{attrs}/>\n",
+                    escape(&format!("route[{i}] re-tension before {}", fixture.id))
+                ));
+                children.push(false);
+            }
+        }
         let name = format!("route[{i}] {primitive} {}", fixture.id);
+        children.push(true);
         body.push_str(&format!(
             "      <SubTree ID=\"{primitive}\" name=\"{}\"{attrs}/>\n",
             escape(&name)
@@ -173,7 +198,15 @@ pub fn assemble_with(
     );
     let lib = trees.with_source("<assembled task>", &xml)?;
     let mut def = lib.tree_def(TASK_TREE_ID)?;
-    let route_nodes: Vec<u32> = def.nodes[0].info.children.iter().skip(1).copied().collect();
+    let route_nodes: Vec<u32> = def.nodes[0]
+        .info
+        .children
+        .iter()
+        .skip(1)
+        .zip(&children)
+        .filter(|(_, primitive)| **primitive)
+        .map(|(node, _)| *node)
+        .collect();
     for (node, info) in route_nodes.into_iter().zip(entries) {
         def.nodes[node as usize].info.primitive = Some(info);
     }

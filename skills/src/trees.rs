@@ -22,6 +22,10 @@ pub(crate) const BUILTIN_TREES: &[(&str, &str)] = &[
     ("trees/pivot.xml", include_str!("../../trees/pivot.xml")),
     ("trees/slot.xml", include_str!("../../trees/slot.xml")),
     ("trees/insert.xml", include_str!("../../trees/insert.xml")),
+    (
+        "trees/retension.xml",
+        include_str!("../../trees/retension.xml"),
+    ),
 ];
 
 /// The open-loop baseline's trees (`trees/baseline/`), the same subtree IDs and

@@ -105,6 +105,14 @@ fn plan_slides(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     Ok(())
 }
 
+fn plan_retension(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
+    let prev: Pose2D = ctx.input("prev_fixture")?;
+    let tcp = ctx.tcp_in_board()?;
+    let span = tcp.translation.vector.xy() - xy(&prev);
+    ctx.output("away", at(unit_or(span, planar(heading_of(&tcp))), 0.0))?;
+    Ok(())
+}
+
 /// Slack in the count of slides for floating-point error in distance / step.
 const SLIDE_COUNT_TOLERANCE: f64 = 1e-9;
 
@@ -271,6 +279,25 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 move || Box::new(Planner { plan }),
             ));
         };
+    planner(
+        lib,
+        "PlanRetension",
+        "Plans a re-tension: the direction in the plane from the fixture the held span comes from to the TCP.",
+        vec![
+            PortSpec::input(
+                "prev_fixture",
+                P2,
+                None,
+                "The fixture the held span comes from, in B.",
+            ),
+            PortSpec::output(
+                "away",
+                V3,
+                "Unit direction from that fixture to the TCP in the plane, in B.",
+            ),
+        ],
+        plan_retension,
+    );
     planner(
         lib,
         "PlanSlides",

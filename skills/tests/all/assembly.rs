@@ -75,10 +75,30 @@ fn a_six_fixture_task_assembles_into_one_subtree_per_entry_with_hand_offs() {
         (root.kind.as_str(), root.name.as_str()),
         ("Sequence", "task board-6")
     );
-    assert_eq!(root.children.len(), 1 + task.route.len());
+    // A subtree per entry, and between two of them the re-tension.
+    assert_eq!(root.children.len(), 1 + 2 * task.route.len() - 1);
     assert_eq!(all[root.children[0] as usize].kind, "ReadTcpPose");
+    for (k, &node) in root.children[1..].iter().enumerate().skip(1).step_by(2) {
+        let n = &all[node as usize];
+        let i = k / 2 + 1;
+        assert_eq!(
+            (n.category, n.kind.as_str()),
+            (NodeCategory::SubTree, "retension")
+        );
+        assert_eq!(
+            n.name,
+            format!("route[{i}] re-tension before {}", task.route[i].id)
+        );
+        assert!(n.primitive.is_none());
+        let port = |k: &str| n.ports.iter().find(|(p, _)| p == k).map(|(_, v)| v.clone());
+        assert_eq!(
+            port("prev_fixture"),
+            Some(PortValue::Pose2D(task.route[i - 1].pose).to_text()),
+            "the held span comes from the fixture just handled"
+        );
+    }
     let expected = ["follow", "pivot", "slot", "pivot", "slot", "insert"];
-    for (i, &node) in root.children[1..].iter().enumerate() {
+    for (i, &node) in root.children[1..].iter().step_by(2).enumerate() {
         let n = &all[node as usize];
         let info = n
             .primitive
@@ -330,7 +350,8 @@ fn a_sub_range_of_a_route_assembles_alone_with_its_neighbours_and_the_measured_h
         ..AssemblyOptions::default()
     };
     let def = assemble_with(&task, &trees, &rest).unwrap();
-    assert_eq!(def.nodes()[0].children.len(), 3);
+    // The hand-off read, entry 4, the re-tension, entry 5.
+    assert_eq!(def.nodes()[0].children.len(), 4);
     for bad in [(6, None), (2, Some(0))] {
         let options = AssemblyOptions {
             first_entry: bad.0,

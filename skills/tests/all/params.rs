@@ -32,7 +32,7 @@ fn the_shipped_parameter_file_applies_to_both_tree_sets() {
     let params = TreeParams::builtin().unwrap();
     assert_eq!(
         params.section_ids(ParamSet::Tactile),
-        ["follow", "insert", "pivot", "slot"]
+        ["follow", "insert", "pivot", "retension", "slot"]
     );
     assert_eq!(
         params.section_ids(ParamSet::Baseline),

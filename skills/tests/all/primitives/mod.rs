@@ -9,6 +9,7 @@
 mod follow;
 mod insert;
 mod pivot;
+mod retension;
 mod slot;
 
 use std::sync::Arc;
