@@ -154,21 +154,21 @@ pub fn assemble_with(
         }
         // Between two primitives of this tree, the re-tension (when the
         // library has one: the baseline has no tactile condition to run it).
-        if i > first {
-            if let Some(declared) = trees.subtree_ports(RETENSION_TREE_ID) {
-                let mut attrs = String::new();
-                if declared.iter().any(|p| p.name == "prev_fixture") {
-                    attrs.push_str(&format!(" prev_fixture=\"{}\"", escape(&pose_text(prev))));
-                }
-                for (k, v) in trees.subtree_params(RETENSION_TREE_ID) {
-                    attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
-                }
-                body.push_str(&format!(
-                    "      <SubTree ID=\"{RETENSION_TREE_ID}\" name=\"{}\"{attrs}/>\n",
-                    escape(&format!("route[{i}] re-tension before {}", fixture.id))
-                ));
-                children.push(false);
+        if i > first
+            && let Some(declared) = trees.subtree_ports(RETENSION_TREE_ID)
+        {
+            let mut attrs = String::new();
+            if declared.iter().any(|p| p.name == "prev_fixture") {
+                attrs.push_str(&format!(" prev_fixture=\"{}\"", escape(&pose_text(prev))));
             }
+            for (k, v) in trees.subtree_params(RETENSION_TREE_ID) {
+                attrs.push_str(&format!(" {k}=\"{}\"", escape(v)));
+            }
+            body.push_str(&format!(
+                "      <SubTree ID=\"{RETENSION_TREE_ID}\" name=\"{}\"{attrs}/>\n",
+                escape(&format!("route[{i}] re-tension before {}", fixture.id))
+            ));
+            children.push(false);
         }
         let name = format!("route[{i}] {primitive} {}", fixture.id);
         children.push(true);
