@@ -129,6 +129,8 @@ fn main() -> ExitCode {
                     board,
                     quantile,
                     margin,
+                    params,
+                    strict_params,
                     json,
                 },
         } => tactile_thresholds(
@@ -139,6 +141,8 @@ fn main() -> ExitCode {
                 quantile,
                 margin,
             },
+            params.as_deref(),
+            strict_params,
             json.as_deref(),
         ),
     };

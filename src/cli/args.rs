@@ -313,9 +313,14 @@ pub(crate) enum TactileCommand {
         out: PathBuf,
     },
     /// The conditions' thresholds from a calibration run on the simulated
-    /// cell's perception: quiet episodes (grasp at the clamp exit, hold, slide
-    /// with a light grip, lift into free air), each signal's per-episode peak,
-    /// threshold = quantile x margin, false-trigger rate on held-out episodes.
+    /// cell's perception: quiet episodes scripted as the trees hold and move
+    /// the cable (close to the grip force, hold; loosen, hold, slide along;
+    /// grip again, lift, hold), each signal's per-episode peak over the
+    /// contexts the trees read it in, threshold = quantile x margin,
+    /// false-trigger rate on held-out episodes; then each threshold of the
+    /// trees' parameter file checked on the held-out episodes. Exits non-zero
+    /// when an episode does not run through or a calibrated threshold fails
+    /// the 2 % rule (and, with --strict-params, when a tree's threshold does).
     Thresholds {
         /// Calibration episodes (as many again are held out).
         #[arg(long, default_value_t = 50)]
@@ -326,13 +331,22 @@ pub(crate) enum TactileCommand {
         /// The board (a task file); the reference board by default.
         #[arg(long)]
         board: Option<PathBuf>,
-        /// Quantile of the calibration peaks the threshold starts from.
-        #[arg(long, default_value_t = 0.95)]
+        /// Quantile of the calibration peaks the threshold starts from (1: the
+        /// largest).
+        #[arg(long, default_value_t = 1.0)]
         quantile: f64,
         /// Factor on that quantile.
         #[arg(long, default_value_t = 1.5)]
         margin: f64,
-        /// Also write the thresholds (keyed by signal) and the episodes as JSON.
+        /// The trees' parameter file (TOML) whose thresholds are checked; the
+        /// shipped trees/params.toml by default.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Also exit non-zero when a tree's threshold fails the 2 % rule.
+        #[arg(long)]
+        strict_params: bool,
+        /// Also write the thresholds (keyed by signal), the parameter checks
+        /// and the episodes as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
     },

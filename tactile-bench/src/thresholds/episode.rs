@@ -1,6 +1,16 @@
 //! One calibration episode: a seeded simulated cell, the perception on its
-//! GelSight frames as the touch source, and a scripted grasp of the cable at
-//! its clamp exit through quiet phases in which no condition should fire.
+//! GelSight frames as the touch source, and the cable grasped, loosened, slid
+//! along and lifted the way the trees do it, through quiet contexts in which
+//! no condition should fire.
+//!
+//! The first version of this script gripped with the gripper's 15 N and 5 N
+//! force grasps 4 cm from the clamp and lifted the firmly held cable 5 mm:
+//! the cable, clamped 4 cm away and unable to slip through a 15 N grip, was
+//! pulled, 6 of 100 episodes ended in the arm's protective stop about 0.3 s
+//! into that lift (at about 10 s), and the shear it read (up to 16 N) was a
+//! pull, not a quiet hold. The grips are now the trees' (a tactile grip force
+//! over the gripper's least force grasp), the grasp is far enough along the
+//! cable that a small lift needs no pull, and the lift is the trees' own.
 
 use std::sync::Arc;
 
@@ -8,6 +18,7 @@ use nalgebra::{Isometry3, Point2, UnitQuaternion, Vector2, Vector3};
 
 use cablebt_core::Task;
 use cablebt_core::frames::base_from_board;
+use cablebt_core::spec::gripper as gripper_spec;
 use cablebt_hw::{
     ArmMode, OpState, Operation, Rig, TactileSensor, TactileState, TactileStateSource,
 };
@@ -15,53 +26,110 @@ use cablebt_sim::scenario::footprint_distance_m;
 use cablebt_sim::{Scenario, SimCell};
 use cablebt_tactile::TactileEstimator;
 
-use super::{EpisodeResult, SIGNALS, Signal, ThresholdError};
+use super::params::ParamValues;
+use super::signals::{CONTROL_PERIOD_S, Context, Read};
+use super::{EpisodeResult, ThresholdError};
 use crate::calibrate_simulated;
 
-/// Control loop period, s (the skill server's 250 Hz).
-const CONTROL_PERIOD_S: f64 = 0.004;
 /// Speed of the moves through free air to and from the cable, m/s.
 const TRAVEL_SPEED_M_PER_S: f64 = 0.1;
-/// Speed of the slow moves with the cable held, m/s.
-const SLOW_SPEED_M_PER_S: f64 = 0.005;
-/// Height of the fingertips (the TCP) over the board when grasping, m.
-const GRASP_HEIGHT_M: f64 = 0.00075;
 /// Height of the approach over the grasp point, m.
 const APPROACH_HEIGHT_M: f64 = 0.03;
-/// Finger opening before descending, m.
-const OPEN_WIDTH_M: f64 = 0.012;
-/// The firm grip and the light grip the slide uses, N.
-const FIRM_GRIP_N: f64 = 15.0;
-const LIGHT_GRIP_N: f64 = 5.0;
-/// Closing speed of the grasps, m/s.
-const GRASP_SPEED_M_PER_S: f64 = 0.05;
-/// The grasp point: the first centreline node this far from every fixture's
-/// footprint (the fingers are 20 mm long along the cable), m.
+/// Finger speed of `CloseUntilGripForce` and `OpenUntilGripForce` (their
+/// ports' defaults in the trees' XML), m/s.
+const CLOSE_SPEED_M_PER_S: f64 = 0.01;
+const OPEN_SPEED_M_PER_S: f64 = 0.005;
+/// `CloseUntilGripForce`'s wait for the tactile force once the gripper holds
+/// (its `settle_s` default), s.
+const GRIP_SETTLE_S: f64 = 0.2;
+/// `OpenUntilGripForce`'s least opening before a low reading counts, m.
+const MIN_OPENING_M: f64 = 0.0002;
+/// The grasp point: the first centreline node at least this far along the
+/// cable from the clamp exit (a lift there needs no pull from the clamp), m,
+/// and this far from every fixture's footprint, m.
+const GRASP_ARC_M: f64 = 0.10;
 const FINGER_CLEARANCE_M: f64 = 0.04;
-/// How far the slide goes along the cable, m (the cable leaves the clamp
-/// straight for 2 cm, then bends on at least a 4 cm radius).
-const SLIDE_LENGTH_M: f64 = 0.008;
-/// How high the held cable is lifted into free air, m.
-const LIFT_HEIGHT_M: f64 = 0.005;
+/// How far the loosened grip slides along the cable, m.
+const SLIDE_LENGTH_M: f64 = 0.012;
 /// Time a command's transient is left out of a quiet phase, s (the state lags
 /// the world by 92 ms, the grip force settles in tens of ms).
 const SETTLE_S: f64 = 0.4;
 /// Length of the holds, s.
-const HOLD_S: f64 = 1.5;
+const HOLD_S: f64 = 1.0;
 /// Longest wait for a gripper operation, s.
 const OP_TIMEOUT_S: f64 = 3.0;
 
-/// Runs the calibration episode of `seed` on `board` (the module's script)
-/// and returns its signals' peaks.
-pub fn run_episode(board: &Task, seed: u64) -> Result<EpisodeResult, ThresholdError> {
-    run_episode_with(board, seed, false)
+/// The trees' grips, speeds and heights the script uses, from the parameter
+/// file (the shipped values when a key is missing).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ScriptParams {
+    /// Finger opening before the grasp, m (`follow.open_width_m`).
+    pub open_width_m: f64,
+    /// Tactile grip force that ends closing, N (`pivot.grip_force_n`); the
+    /// grasp's force limit is the gripper's least, as the trees' default.
+    pub grip_force_n: f64,
+    /// Tactile grip force that ends loosening, N (`pivot.release_force_n`).
+    pub release_force_n: f64,
+    /// Widest opening of the loosened grip, m (`pivot.slide_width_m`).
+    pub slide_width_m: f64,
+    /// Slide speed, m/s (`follow.slide_speed_m_per_s`).
+    pub slide_speed_m_per_s: f64,
+    /// TCP height of the grasp and the slide on the board, m
+    /// (`slot.board_height_m`).
+    pub board_height_m: f64,
+    /// Lift of the held cable, m (`pivot.cross_lift_m`).
+    pub lift_m: f64,
+    /// Speed of the lift, m/s (`pivot.descend_speed_m_per_s`).
+    pub lift_speed_m_per_s: f64,
 }
 
-/// [`run_episode`], with the simulator's ground-truth touch (an oracle, to
-/// tell the perception's noise from the world's) when `ground_truth`.
+impl Default for ScriptParams {
+    fn default() -> Self {
+        ScriptParams {
+            open_width_m: 0.024,
+            grip_force_n: 2.0,
+            release_force_n: 0.3,
+            slide_width_m: 0.005,
+            slide_speed_m_per_s: 0.006,
+            board_height_m: 0.001,
+            lift_m: 0.008,
+            lift_speed_m_per_s: 0.01,
+        }
+    }
+}
+
+impl ScriptParams {
+    /// The script's values from `params` (`section.key`), defaults for the
+    /// keys it lacks.
+    pub fn from_params(params: &ParamValues) -> ScriptParams {
+        let d = ScriptParams::default();
+        let get = |key: &str, default: f64| params.get(key).copied().unwrap_or(default);
+        ScriptParams {
+            open_width_m: get("follow.open_width_m", d.open_width_m),
+            grip_force_n: get("pivot.grip_force_n", d.grip_force_n),
+            release_force_n: get("pivot.release_force_n", d.release_force_n),
+            slide_width_m: get("pivot.slide_width_m", d.slide_width_m),
+            slide_speed_m_per_s: get("follow.slide_speed_m_per_s", d.slide_speed_m_per_s),
+            board_height_m: get("slot.board_height_m", d.board_height_m),
+            lift_m: get("pivot.cross_lift_m", d.lift_m),
+            lift_speed_m_per_s: get("pivot.descend_speed_m_per_s", d.lift_speed_m_per_s),
+        }
+    }
+}
+
+/// Runs the calibration episode of `seed` on `board` (the module's script,
+/// the shipped trees' values) and returns its signals' peaks.
+pub fn run_episode(board: &Task, seed: u64) -> Result<EpisodeResult, ThresholdError> {
+    run_episode_with(board, seed, &ScriptParams::default(), false)
+}
+
+/// [`run_episode`] with the `script`'s values, and with the simulator's
+/// ground-truth touch (an oracle, to tell the perception's noise from the
+/// world's) when `ground_truth`.
 pub fn run_episode_with(
     board: &Task,
     seed: u64,
+    script: &ScriptParams,
     ground_truth: bool,
 ) -> Result<EpisodeResult, ThresholdError> {
     let cell = SimCell::new(Scenario::draw(board, seed));
@@ -74,9 +142,9 @@ pub fn run_episode_with(
             Arc::new(TactileEstimator::new(sensor, &calibration)?);
         cell.rig_with_touch(touch)
     };
-    let mut script = Script::new(&cell, rig, seed);
-    let outcome = script.run(&cell);
-    let mut result = script.result;
+    let mut run = Script::new(&cell, rig, seed, *script);
+    let outcome = run.run(&cell);
+    let mut result = run.result;
     result.sim_time_s = cell.time_s();
     if let Err(reason) = outcome {
         result.valid = false;
@@ -88,97 +156,117 @@ pub fn run_episode_with(
 /// The scripted episode's state.
 struct Script {
     rig: Rig,
+    params: ScriptParams,
     base: Isometry3<f64>,
     tcp: Isometry3<f64>,
     t: f64,
-    /// The quiet phase being recorded: its name, when it started and its reads.
-    phase: Option<(&'static str, f64, Vec<TactileState>)>,
+    /// The last control cycle's reading.
+    last: Read,
+    /// The quiet phase being recorded: its context, when it started and its reads.
+    phase: Option<(Context, f64, Vec<Read>)>,
     result: EpisodeResult,
 }
 
 impl Script {
-    fn new(cell: &SimCell, rig: Rig, seed: u64) -> Script {
+    fn new(cell: &SimCell, rig: Rig, seed: u64, params: ScriptParams) -> Script {
         let t = rig.clock.now_s();
         Script {
             rig,
+            params,
             base: base_from_board(),
             tcp: cell.snapshot().tcp_in_board,
             t,
+            last: Read::default(),
             phase: None,
             result: EpisodeResult::new(seed),
         }
     }
 
-    /// The script: approach, open, descend, grasp firm, hold; grasp light,
-    /// hold, slide along the cable; grasp firm, lift into free air, hold.
+    /// The script: approach, open, descend; close until the grip force, hold;
+    /// loosen, hold, slide along the cable; close again, hold; lift, hold.
     fn run(&mut self, cell: &SimCell) -> Result<(), String> {
-        let grasp_pose = grasp_pose(cell)?;
+        let p = self.params;
+        let grasp_pose = grasp_pose(cell, p.board_height_m)?;
         let mut above = grasp_pose;
         above.translation.vector.z = APPROACH_HEIGHT_M;
         self.move_to(&above, TRAVEL_SPEED_M_PER_S)?;
-        let op = self.gripper(|g| g.move_to(OPEN_WIDTH_M, 0.1))?;
+        let op = self.gripper(|g| g.move_to(p.open_width_m, 0.1))?;
         self.wait(op)?;
         self.move_to(&grasp_pose, TRAVEL_SPEED_M_PER_S / 4.0)?;
-        let op = self.gripper(|g| g.grasp(FIRM_GRIP_N, GRASP_SPEED_M_PER_S))?;
-        self.wait(op)
+        self.close_until(p.grip_force_n)
             .map_err(|e| format!("the grasp failed: {e}"))?;
-        self.quiet("hold firm", |s| s.hold(HOLD_S))?;
-        let op = self.gripper(|g| g.grasp(LIGHT_GRIP_N, GRASP_SPEED_M_PER_S))?;
-        self.wait(op)
-            .map_err(|e| format!("the light grasp failed: {e}"))?;
-        self.quiet("hold light", |s| s.hold(HOLD_S))?;
+        self.quiet(Context::HoldFirm, |s| s.hold(HOLD_S + SETTLE_S))?;
+        self.open_until(p.release_force_n, p.slide_width_m)
+            .map_err(|e| format!("loosening failed: {e}"))?;
+        self.quiet(Context::HoldLoose, |s| s.hold(HOLD_S))?;
         let along = grasp_pose.rotation * Vector3::x();
         let mut slid = self.tcp;
         slid.translation.vector += along * SLIDE_LENGTH_M;
-        self.quiet("slide light", |s| s.move_to(&slid, SLOW_SPEED_M_PER_S))?;
-        let op = self.gripper(|g| g.grasp(FIRM_GRIP_N, GRASP_SPEED_M_PER_S))?;
-        self.wait(op)
+        self.quiet(Context::SlideLoose, |s| {
+            s.move_to(&slid, p.slide_speed_m_per_s)
+        })?;
+        self.close_until(p.grip_force_n)
             .map_err(|e| format!("the regrasp failed: {e}"))?;
+        self.quiet(Context::HoldFirm, |s| s.hold(HOLD_S))?;
         let mut lifted = self.tcp;
-        lifted.translation.vector.z += LIFT_HEIGHT_M;
-        self.quiet("lift in free air", |s| {
-            s.move_to(&lifted, 2.0 * SLOW_SPEED_M_PER_S)?;
+        lifted.translation.vector.z += p.lift_m;
+        // At rest first (the insert's tare is read at rest), then the lift.
+        self.quiet(Context::LiftHeld, |s| {
+            s.hold(SETTLE_S + 0.1)?;
+            s.move_to(&lifted, p.lift_speed_m_per_s)?;
             s.hold(HOLD_S)
         })?;
         Ok(())
     }
 
-    /// Runs `motion` as a quiet phase `name`: its reads (after the settling
-    /// time) give the episode's peaks.
+    /// Runs `motion` as a quiet phase of `context`: its reads (after the
+    /// settling time) give the episode's peaks.
     fn quiet(
         &mut self,
-        name: &'static str,
+        context: Context,
         motion: impl FnOnce(&mut Script) -> Result<(), String>,
     ) -> Result<(), String> {
-        self.phase = Some((name, self.t, Vec::new()));
+        self.phase = Some((context, self.t, Vec::new()));
         let outcome = motion(self);
-        if let Some((name, _, reads)) = self.phase.take() {
-            self.result.add_phase(name, &reads);
+        if let Some((context, _, reads)) = self.phase.take() {
+            self.result.add_phase(context, &reads);
         }
         outcome
     }
 
-    /// One control cycle: read the touch (recorded in a quiet phase), stream
-    /// the TCP, advance the clock.
+    /// One control cycle: read the touch and the wrist (recorded in a quiet
+    /// phase), stream the TCP, advance the clock.
     fn tick(&mut self) -> Result<(), String> {
-        let state = self.rig.touch.tactile_state(self.t);
+        let touch = match self.rig.touch.tactile_state(self.t) {
+            Ok(state) => state,
+            // A stale read is a read without contact to the conditions.
+            Err(_) => {
+                if self.phase.is_some() {
+                    self.result.stale_reads += 1;
+                }
+                TactileState::default()
+            }
+        };
+        let arm = self
+            .rig
+            .arm
+            .state()
+            .map_err(|e| format!("arm state: {e}"))?;
+        if matches!(arm.mode, ArmMode::ProtectiveStop) {
+            return Err(format!(
+                "protective stop at {:.2} s (wrist force {:.1} N)",
+                self.t,
+                arm.tcp_wrench_in_base.force_n.norm()
+            ));
+        }
+        self.last = Read {
+            touch,
+            wrist_force_n: arm.tcp_wrench_in_base.force_n.norm(),
+        };
         if let Some((_, started, reads)) = &mut self.phase
             && self.t >= *started + SETTLE_S
         {
-            match state {
-                Ok(state) => reads.push(state),
-                // A stale read is a read without contact to the conditions.
-                Err(_) => {
-                    self.result.stale_reads += 1;
-                    reads.push(TactileState::default());
-                }
-            }
-        }
-        if matches!(
-            self.rig.arm.state().map(|s| s.mode),
-            Ok(ArmMode::ProtectiveStop)
-        ) {
-            return Err(format!("protective stop at {:.2} s", self.t));
+            reads.push(self.last);
         }
         self.rig
             .arm
@@ -233,6 +321,71 @@ impl Script {
         call(self.rig.gripper.as_ref()).map_err(|e| format!("gripper: {e}"))
     }
 
+    /// As the trees' `CloseUntilGripForce`: a grasp at the gripper's least
+    /// force, stopped (the fingers keep their force) once the tactile grip
+    /// force exceeds `force_n`.
+    fn close_until(&mut self, force_n: f64) -> Result<(), String> {
+        let op = self.gripper(|g| g.grasp(gripper_spec::MIN_FORCE_N, CLOSE_SPEED_M_PER_S))?;
+        let end = self.t + OP_TIMEOUT_S;
+        let mut waited_s = 0.0;
+        while self.t < end {
+            if self.last.touch.normal_force_n > force_n {
+                if !op.poll().is_done() {
+                    self.rig
+                        .gripper
+                        .stop()
+                        .map_err(|e| format!("gripper: {e}"))?;
+                }
+                return Ok(());
+            }
+            match op.poll() {
+                OpState::Running => {}
+                OpState::Succeeded => {
+                    waited_s += CONTROL_PERIOD_S;
+                    if waited_s > GRIP_SETTLE_S {
+                        return Err(format!(
+                            "the gripper holds, but the tactile grip force stayed at {:.2} N",
+                            self.last.touch.normal_force_n
+                        ));
+                    }
+                }
+                other => return Err(format!("{other:?}")),
+            }
+            self.tick()?;
+        }
+        Err("timed out".into())
+    }
+
+    /// As the trees' `OpenUntilGripForce`: opens toward `max_width_m` and
+    /// stops once the tactile grip force falls under `force_n`.
+    fn open_until(&mut self, force_n: f64, max_width_m: f64) -> Result<(), String> {
+        let width = |s: &Script| {
+            s.rig
+                .gripper
+                .state()
+                .map(|g| g.width_m)
+                .map_err(|e| format!("gripper: {e}"))
+        };
+        let started = width(self)?;
+        let op = self.gripper(|g| {
+            g.release(
+                max_width_m.min(gripper_spec::MAX_WIDTH_M),
+                OPEN_SPEED_M_PER_S,
+            )
+        })?;
+        let end = self.t + OP_TIMEOUT_S;
+        while self.t < end {
+            if self.last.touch.normal_force_n < force_n && width(self)? > started + MIN_OPENING_M {
+                return self.rig.gripper.stop().map_err(|e| format!("gripper: {e}"));
+            }
+            if op.poll().is_done() {
+                return Ok(());
+            }
+            self.tick()?;
+        }
+        Err("timed out".into())
+    }
+
     /// Ticks until `op` ends; an error unless it succeeded.
     fn wait(&mut self, op: Operation) -> Result<(), String> {
         let end = self.t + OP_TIMEOUT_S;
@@ -247,11 +400,12 @@ impl Script {
     }
 }
 
-/// Where the fingers close on the cable: over the first centreline node from
-/// the clamp exit that leaves the fingers clear of every fixture, T's x along
-/// the cable, pointing down, the fingertips just over the board. (The script
-/// is the experimenter: it puts the fingers on the cable where it lies.)
-fn grasp_pose(cell: &SimCell) -> Result<Isometry3<f64>, String> {
+/// Where the fingers close on the cable: over the first centreline node at
+/// least [`GRASP_ARC_M`] along the cable from the clamp exit that leaves the
+/// fingers clear of every fixture, T's x along the cable, pointing down, the
+/// fingertips `height_m` over the board. (The script is the experimenter: it
+/// puts the fingers on the cable where it lies.)
+fn grasp_pose(cell: &SimCell, height_m: f64) -> Result<Isometry3<f64>, String> {
     let line = cell.snapshot().cable_centreline_in_board_m;
     let scenario = cell.scenario();
     let clear = |k: usize| {
@@ -261,9 +415,16 @@ fn grasp_pose(cell: &SimCell) -> Result<Isometry3<f64>, String> {
             .iter()
             .all(|f| footprint_distance_m(f, q) > FINGER_CLEARANCE_M)
     };
-    let k = (1..line.len().saturating_sub(1))
-        .find(|&k| clear(k))
-        .ok_or("no stretch of cable clear of the fixtures")?;
+    let mut arc_m = 0.0;
+    let mut k = None;
+    for i in 1..line.len().saturating_sub(1) {
+        arc_m += (line[i] - line[i - 1]).norm();
+        if arc_m >= GRASP_ARC_M && clear(i) {
+            k = Some(i);
+            break;
+        }
+    }
+    let k = k.ok_or("no stretch of cable clear of the fixtures")?;
     let p = line[k];
     let d = line[k + 1] - line[k - 1];
     let heading = Vector2::new(d.x, d.y);
@@ -271,63 +432,7 @@ fn grasp_pose(cell: &SimCell) -> Result<Isometry3<f64>, String> {
     let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * down;
     Ok(Isometry3::from_parts(
-        Vector3::new(p.x, p.y, GRASP_HEIGHT_M).into(),
+        Vector3::new(p.x, p.y, height_m).into(),
         rotation,
     ))
-}
-
-/// The value of `signal` in each read of a quiet phase.
-pub(super) fn signal_values(signal: Signal, reads: &[TactileState]) -> Vec<f64> {
-    let median = |values: Vec<f64>| -> f64 {
-        let mut v = values;
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(0.0)
-    };
-    let held: Vec<&TactileState> = reads.iter().filter(|s| s.contact).collect();
-    match signal {
-        Signal::ShearAlongCable => held
-            .iter()
-            .map(|s| {
-                let axis = Vector2::new(s.contact_angle_rad.cos(), s.contact_angle_rad.sin());
-                s.shear_n.dot(&axis).abs()
-            })
-            .collect(),
-        Signal::ShearRate => held.iter().map(|s| s.shear_rate_n_per_s).collect(),
-        Signal::Torque => held.iter().map(|s| s.torque_nm.abs()).collect(),
-        Signal::TorqueRate => held.iter().map(|s| s.torque_rate_nm_per_s.abs()).collect(),
-        Signal::NormalForceChange => {
-            let m = median(held.iter().map(|s| s.normal_force_n).collect());
-            held.iter().map(|s| (s.normal_force_n - m).abs()).collect()
-        }
-        Signal::NormalForceRate => held
-            .iter()
-            .map(|s| s.normal_force_rate_n_per_s.abs())
-            .collect(),
-        Signal::ContactAreaChange => {
-            let m = median(held.iter().map(|s| s.contact_area_m2).collect());
-            held.iter()
-                .map(|s| {
-                    if m > 0.0 {
-                        (s.contact_area_m2 / m - 1.0).abs()
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        }
-        Signal::ContactDropout => {
-            // The longest run of reads without contact, s.
-            let (mut run, mut longest) = (0usize, 0usize);
-            for s in reads {
-                run = if s.contact { 0 } else { run + 1 };
-                longest = longest.max(run);
-            }
-            vec![longest as f64 * CONTROL_PERIOD_S]
-        }
-    }
-}
-
-/// Every signal, for iteration.
-pub(super) fn all_signals() -> impl Iterator<Item = Signal> {
-    SIGNALS.iter().copied()
 }

@@ -1,36 +1,44 @@
 //! The threshold calibration run: the conditions' thresholds from the
-//! perception's own noise on the simulated cell.
+//! perception's own noise on the simulated cell, and the trees' thresholds
+//! (`trees/params.toml`) checked against it.
 //!
 //! Each episode is a seeded simulated cell (`SimCell`, the board's nominal
 //! poses with the seed's placement and sensor noise) whose touch source is
 //! the perception on its GelSight frames (calibrated on the simulated sensor
-//! of the same seed, as the root crate's simulated cell does), scripted
-//! through phases in which no condition should fire: the cable lying on the
-//! board is grasped at its clamp exit (fingertips 0.75 mm over the board) and
-//! held firmly, held lightly, slid along slowly with the light grip, gripped
-//! firmly again and lifted into free air and held there. Each quiet phase's
-//! reads (250 Hz, after a settling time after each command) give each
-//! [`Signal`]'s per-episode peak.
+//! of the same seed, as the root crate's simulated cell does), scripted the
+//! way the trees hold and move the cable, through [`Context`]s in which no
+//! condition should fire: the cable lying on the board is grasped as the
+//! trees' `CloseUntilGripForce` does (the gripper's least grasp force, stopped
+//! when the tactile grip force passes the trees' grip force) and held at rest;
+//! loosened as `OpenUntilGripForce` does and held; slid along at the trees'
+//! slide speed with that loosened grip; gripped again and lifted a little
+//! (no pull) and held in the air. Each context's reads (250 Hz, after a
+//! settling time after each command) give each [`Signal`]'s per-episode peak
+//! over the contexts in which the trees read that signal.
 //!
 //! A signal's threshold is a quantile of the calibration episodes' peaks
 //! times a margin; its false-trigger rate is the fraction of *held-out*
 //! episodes (a second seed range) whose peak exceeds it, which must stay
-//! under [`MAX_FALSE_TRIGGER_RATE`].
+//! under [`MAX_FALSE_TRIGGER_RATE`]. Each threshold the trees use is checked
+//! the same way on the held-out episodes, over the contexts its condition is
+//! read in ([`PARAM_CHECKS`]).
 
 mod episode;
-
-pub use episode::{run_episode, run_episode_with};
+mod params;
 mod report;
+mod signals;
+
+pub use episode::{ScriptParams, run_episode, run_episode_with};
+pub use params::{PARAM_CHECKS, ParamCheck, ParamValues};
+pub use report::{ParamRow, SignalRow, ThresholdReport};
+pub use signals::{CONTEXTS, Context, SIGNALS, Signal};
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde::{Deserialize, Serialize};
 
 use cablebt_core::Task;
-use cablebt_hw::TactileState;
 use cablebt_tactile::TactileError;
-
-pub use report::{SignalRow, ThresholdReport};
 
 /// The largest false-trigger rate a threshold may have on the held-out
 /// episodes.
@@ -38,58 +46,6 @@ pub const MAX_FALSE_TRIGGER_RATE: f64 = 0.02;
 
 /// Seeds of the held-out episodes start this far above the calibration's.
 pub const HELD_OUT_SEED_OFFSET: u64 = 1_000_000;
-
-/// A condition signal the primitives read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Signal {
-    /// |shear along the cable's axis on the pad|, N (tension).
-    ShearAlongCable,
-    /// Rate of the shear's magnitude, N/s (tension rising).
-    ShearRate,
-    /// |in-plane torque|, N m.
-    Torque,
-    /// |torque rate|, N m/s (collisions).
-    TorqueRate,
-    /// |normal force - the phase's median|, N (the grip changed).
-    NormalForceChange,
-    /// |normal-force rate|, N/s (collisions).
-    NormalForceRate,
-    /// |contact area / the phase's median - 1| (the contact's shape changed:
-    /// cable or the plug's overmould).
-    ContactAreaChange,
-    /// Longest run of reads without contact while the cable is held, s
-    /// (contact lost).
-    ContactDropout,
-}
-
-/// Every signal, in the table's order.
-pub const SIGNALS: [Signal; 8] = [
-    Signal::ShearAlongCable,
-    Signal::ShearRate,
-    Signal::Torque,
-    Signal::TorqueRate,
-    Signal::NormalForceChange,
-    Signal::NormalForceRate,
-    Signal::ContactAreaChange,
-    Signal::ContactDropout,
-];
-
-impl Signal {
-    /// The key in the thresholds' JSON.
-    pub fn name(self) -> &'static str {
-        match self {
-            Signal::ShearAlongCable => "shear_along_cable_n",
-            Signal::ShearRate => "shear_rate_n_per_s",
-            Signal::Torque => "torque_nm",
-            Signal::TorqueRate => "torque_rate_nm_per_s",
-            Signal::NormalForceChange => "normal_force_change_n",
-            Signal::NormalForceRate => "normal_force_rate_n_per_s",
-            Signal::ContactAreaChange => "contact_area_change_fraction",
-            Signal::ContactDropout => "contact_dropout_s",
-        }
-    }
-}
 
 /// Why the calibration run could not run.
 #[derive(Debug, thiserror::Error)]
@@ -107,6 +63,18 @@ pub enum ThresholdError {
     },
 }
 
+/// One quiet phase of an episode: its context and each signal's peak in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhasePeaks {
+    /// The context.
+    pub context: Context,
+    /// Each signal's peak in the phase, in [`SIGNALS`]' order (0 when the
+    /// phase had no read of it).
+    pub peaks: Vec<f64>,
+    /// Each signal's standard deviation in the phase, in [`SIGNALS`]' order.
+    pub stds: Vec<f64>,
+}
+
 /// What one episode measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeResult {
@@ -116,13 +84,11 @@ pub struct EpisodeResult {
     pub valid: bool,
     /// Why not, when it did not.
     pub note: Option<String>,
-    /// Each signal's peak over the quiet phases, in [`SIGNALS`]' order.
+    /// Each signal's peak over the contexts the trees read it in
+    /// ([`Signal::contexts`]), in [`SIGNALS`]' order.
     pub peaks: Vec<f64>,
-    /// Each signal's standard deviation within a quiet phase (the largest
-    /// of the phases'), in [`SIGNALS`]' order.
-    pub stds: Vec<f64>,
-    /// Each quiet phase's name and its signals' peaks (in [`SIGNALS`]' order).
-    pub phases: Vec<(String, Vec<f64>)>,
+    /// The quiet phases, in the script's order.
+    pub phases: Vec<PhasePeaks>,
     /// Quiet reads recorded.
     pub reads: usize,
     /// Reads that failed as stale (counted as reads without contact).
@@ -138,7 +104,6 @@ impl EpisodeResult {
             valid: true,
             note: None,
             peaks: vec![0.0; SIGNALS.len()],
-            stds: vec![0.0; SIGNALS.len()],
             phases: Vec::new(),
             reads: 0,
             stale_reads: 0,
@@ -147,23 +112,47 @@ impl EpisodeResult {
     }
 
     /// Folds one quiet phase's reads into the peaks.
-    fn add_phase(&mut self, name: &str, reads: &[TactileState]) {
+    fn add_phase(&mut self, context: Context, reads: &[signals::Read]) {
         self.reads += reads.len();
-        let mut phase_peaks = vec![0.0; SIGNALS.len()];
-        for (k, signal) in episode::all_signals().enumerate() {
-            let values = episode::signal_values(signal, reads);
+        let mut peaks = vec![0.0; SIGNALS.len()];
+        let mut stds = vec![0.0; SIGNALS.len()];
+        for (k, signal) in SIGNALS.iter().enumerate() {
+            let values = signals::signal_values(*signal, reads);
             if values.is_empty() {
                 continue;
             }
             let peak = values.iter().copied().fold(0.0, f64::max);
-            phase_peaks[k] = peak;
-            self.peaks[k] = self.peaks[k].max(peak);
+            peaks[k] = peak;
             let n = values.len() as f64;
             let mean = values.iter().sum::<f64>() / n;
-            let std = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
-            self.stds[k] = self.stds[k].max(std);
+            stds[k] = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+            if signal.contexts().contains(&context) {
+                self.peaks[k] = self.peaks[k].max(peak);
+            }
         }
-        self.phases.push((name.to_string(), phase_peaks));
+        self.phases.push(PhasePeaks {
+            context,
+            peaks,
+            stds,
+        });
+    }
+
+    /// Signal `k`'s peak over the phases of `contexts`.
+    pub fn peak_over(&self, k: usize, contexts: &[Context]) -> f64 {
+        self.phases
+            .iter()
+            .filter(|p| contexts.contains(&p.context))
+            .map(|p| p.peaks.get(k).copied().unwrap_or(0.0))
+            .fold(0.0, f64::max)
+    }
+
+    /// Signal `k`'s largest within-phase standard deviation over `contexts`.
+    pub fn std_over(&self, k: usize, contexts: &[Context]) -> f64 {
+        self.phases
+            .iter()
+            .filter(|p| contexts.contains(&p.context))
+            .map(|p| p.stds.get(k).copied().unwrap_or(0.0))
+            .fold(0.0, f64::max)
     }
 }
 
@@ -186,16 +175,18 @@ impl Default for ThresholdOptions {
         Self {
             episodes: 50,
             seed: 1,
-            quantile: 0.95,
+            quantile: 1.0,
             margin: 1.5,
         }
     }
 }
 
-/// Runs the episodes of `seeds` on `board` on every core; `on_done` is
-/// called after each (a progress bar). Results in the seeds' order.
+/// Runs the episodes of `seeds` on `board` with the `script`'s grips and
+/// speeds on every core; `on_done` is called after each (a progress bar).
+/// Results in the seeds' order.
 pub fn run_episodes(
     board: &Task,
+    script: &ScriptParams,
     seeds: &[u64],
     on_done: &(dyn Fn(&EpisodeResult) + Sync),
 ) -> Result<Vec<EpisodeResult>, ThresholdError> {
@@ -213,7 +204,7 @@ pub fn run_episodes(
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(&seed) = seeds.get(i) else { break };
-                        let result = episode::run_episode(board, seed);
+                        let result = episode::run_episode_with(board, seed, script, false);
                         if let Ok(r) = &result {
                             on_done(r);
                         }
@@ -245,10 +236,13 @@ pub fn run_episodes(
 }
 
 /// The whole run: `options.episodes` calibration episodes, as many held out,
-/// thresholds and their false-trigger rates.
+/// thresholds and their false-trigger rates, and the trees' thresholds in
+/// `params` (`section.key` of the parameter file; the script's grips and
+/// speeds come from there too) checked on the held-out episodes.
 pub fn calibrate_thresholds(
     board: &Task,
     options: &ThresholdOptions,
+    params: &ParamValues,
     on_done: &(dyn Fn(&EpisodeResult) + Sync),
 ) -> Result<ThresholdReport, ThresholdError> {
     if options.episodes == 0 {
@@ -272,9 +266,10 @@ pub fn calibrate_thresholds(
     let n = options.episodes as u64;
     let mut seeds: Vec<u64> = (0..n).map(|i| options.seed.wrapping_add(i)).collect();
     seeds.extend((0..n).map(|i| options.seed.wrapping_add(HELD_OUT_SEED_OFFSET + i)));
-    let mut all = run_episodes(board, &seeds, on_done)?;
+    let script = ScriptParams::from_params(params);
+    let mut all = run_episodes(board, &script, &seeds, on_done)?;
     let held_out = all.split_off(options.episodes);
     Ok(ThresholdReport::from_episodes(
-        board, options, all, held_out,
+        board, options, &script, params, all, held_out,
     ))
 }
