@@ -33,8 +33,11 @@ use crate::calibrate_simulated;
 
 /// Speed of the moves through free air to and from the cable, m/s.
 const TRAVEL_SPEED_M_PER_S: f64 = 0.1;
-/// Height of the approach over the grasp point, m.
-const APPROACH_HEIGHT_M: f64 = 0.03;
+/// Height of the travel to the grasp point and of the approach over it, m
+/// (over the pivot's 40 mm cap: a straight line from the start pose down to
+/// 3 cm over a grasp 10 cm along the cable ran the fingers into a fixture, a
+/// protective stop at about 2.4 s on 21 of 100 episodes).
+const APPROACH_HEIGHT_M: f64 = 0.08;
 /// Finger speed of `CloseUntilGripForce` and `OpenUntilGripForce` (their
 /// ports' defaults in the trees' XML), m/s.
 const CLOSE_SPEED_M_PER_S: f64 = 0.01;
@@ -189,6 +192,9 @@ impl Script {
         let grasp_pose = grasp_pose(cell, p.board_height_m)?;
         let mut above = grasp_pose;
         above.translation.vector.z = APPROACH_HEIGHT_M;
+        let mut up = self.tcp;
+        up.translation.vector.z = up.translation.vector.z.max(APPROACH_HEIGHT_M);
+        self.move_to(&up, TRAVEL_SPEED_M_PER_S)?;
         self.move_to(&above, TRAVEL_SPEED_M_PER_S)?;
         let op = self.gripper(|g| g.move_to(p.open_width_m, 0.1))?;
         self.wait(op)?;

@@ -52,9 +52,9 @@ pub const PARAM_CHECKS: [ParamCheck; 12] = [
     },
     ParamCheck {
         key: "pivot.press_force_n",
-        condition: "pivot.xml ContactForceAbove \"presses on something\" (held, moving)",
+        condition: "pivot.xml ContactForceAbove \"presses on something\" (held, going down in the air)",
         signal: Signal::WristForce,
-        contexts: &[HoldFirm, LiftHeld],
+        contexts: &[LiftHeld],
     },
     ParamCheck {
         key: "slot.tension_n",
@@ -102,6 +102,6 @@ pub const PARAM_CHECKS: [ParamCheck; 12] = [
         key: "insert.jam_force_n",
         condition: "insert.xml ContactForceAbove \"jammed sideways\" (held, moving)",
         signal: Signal::WristForce,
-        contexts: &[HoldFirm, LiftHeld],
+        contexts: &[LiftHeld],
     },
 ];

@@ -332,4 +332,65 @@ mod tests {
         assert_eq!(quantile(&v, 0.5), 25.0);
         assert_eq!(quantile(&[], 0.5), 0.0);
     }
+
+    /// An episode whose every phase peaks at `torque` N m (other signals 0).
+    fn episode(seed: u64, torque: f64) -> EpisodeResult {
+        let k = SIGNALS
+            .iter()
+            .position(|s| *s == crate::thresholds::Signal::Torque)
+            .unwrap_or_default();
+        let mut e = EpisodeResult::new(seed);
+        for context in crate::thresholds::CONTEXTS {
+            let mut peaks = vec![0.0; SIGNALS.len()];
+            peaks[k] = torque;
+            e.phases.push(super::super::PhasePeaks {
+                context,
+                peaks,
+                stds: vec![0.0; SIGNALS.len()],
+            });
+        }
+        e
+    }
+
+    #[test]
+    fn the_trees_thresholds_are_checked_on_the_held_out_peaks() {
+        let board = cablebt_sim::scenario::reference_task();
+        let options = ThresholdOptions {
+            episodes: 4,
+            ..ThresholdOptions::default()
+        };
+        let cal = (0..4).map(|i| episode(i, 0.004)).collect();
+        // One held-out episode of four peaks at 0.010 N m.
+        let out = vec![
+            episode(10, 0.003),
+            episode(11, 0.010),
+            episode(12, 0.004),
+            episode(13, 0.002),
+        ];
+        let mut params = ParamValues::new();
+        params.insert("slot.torque_spike_nm".into(), 0.012);
+        params.insert("slot.torque_clear_nm".into(), 0.006);
+        let report = ThresholdReport::from_episodes(
+            &board,
+            &options,
+            &ScriptParams::default(),
+            &params,
+            cal,
+            out,
+        );
+        let row = |key: &str| report.params.iter().find(|r| r.key == key).cloned();
+        let spike = row("slot.torque_spike_nm").unwrap_or_else(|| panic!("no row"));
+        let clear = row("slot.torque_clear_nm").unwrap_or_else(|| panic!("no row"));
+        println!("{}", report.table());
+        assert!(spike.pass && spike.false_triggers == 0, "{spike:?}");
+        assert!(!clear.pass && clear.false_triggers == 1, "{clear:?}");
+        assert!((clear.calibrated - 0.006).abs() < 1e-12, "{clear:?}");
+        // A key the file lacks fails its check, naming it.
+        let missing = row("insert.fell_in_torque_nm").unwrap_or_else(|| panic!("no row"));
+        assert!(missing.value.is_none() && !missing.pass);
+        // The calibrated torque threshold (0.006) is exceeded by one held-out
+        // episode: a signal the trees read, so the run does not pass.
+        assert!(!report.all_pass());
+        assert!(report.table().contains("slot.torque_clear_nm | 0.006 |"));
+    }
 }

@@ -124,7 +124,8 @@ impl Signal {
             | Signal::NormalForceRate
             | Signal::ContactAreaChange
             | Signal::ContactDropout => &[HoldFirm, LiftHeld],
-            Signal::WristForce => &[HoldFirm, HoldLoose, SlideLoose, LiftHeld],
+            // ContactForceAbove: the held cable (or plug) moved in the air.
+            Signal::WristForce => &[LiftHeld],
         }
     }
 }
