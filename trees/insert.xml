@@ -25,6 +25,21 @@
       <CloseUntilGripForce name="grasp the overmould" force_n="{grip_force_n}" grasp_force_n="{plug_grasp_force_n}"/>
       <MoveLine name="lift the plug" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
       <MoveToPose name="plug down above the socket" target="{above}" speed_m_per_s="0.05" angular_speed_rad_per_s="0.45"/>
+      <Sequence name="feel the housing's top">
+        <ToolOffsetPose name="beside the opening" offset_in_tool="{touch_offset_in_tool}" pose="{touch_start}"/>
+        <MoveToPose name="over the top face" target="{touch_start}" speed_m_per_s="0.01"/>
+        <MoveLine name="settle over the top" direction="0;0;-1" distance_m="0.004" speed_m_per_s="0.004"/>
+        <ReadTension name="tare over the top" tension_n="{tare_n}"/>
+        <ReactiveFallback name="down onto the top face">
+          <Sequence name="touched the top face">
+            <DepthReached name="near the top face" reference="{touch_start}" depth_m="{contact_gate_m}"/>
+            <TensionAbove name="force along the plug" threshold_n="{contact_force_n}" offset_n="{tare_n}"/>
+          </Sequence>
+          <SpiralForceSearch name="down onto the top" force_n="{press_force_n}" max_radius_m="0" compliant_speed_m_per_s="{descend_speed_m_per_s}" duration_s="{descend_s}"/>
+        </ReactiveFallback>
+        <ReadTcpPose name="the tip on the top face" pose="{top_pose}"/>
+        <MoveLine name="off the top face" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
+      </Sequence>
       <RetryUntilSuccessful name="attempts, re-sampling the start" num_attempts="{max_attempts}">
         <Sequence name="attempt">
           <SampleNearPoint name="start point" center="{above}" radius_m="{resample_radius_m}" seed="{seed}" sample="{attempt_start}"/>
@@ -34,6 +49,7 @@
               <MoveLine name="settle on the way down" direction="0;0;-1" distance_m="0.004" speed_m_per_s="0.004"/>
               <ReadTension name="tare" tension_n="{tare_n}"/>
               <ReactiveFallback name="down until contact">
+                <DepthReached name="tip into the opening" reference="{top_pose}" depth_m="{in_opening_m}"/>
                 <Sequence name="touched the housing">
                   <DepthReached name="near the housing" reference="{attempt_start}" depth_m="{contact_gate_m}"/>
                   <TensionAbove name="force along the cable" threshold_n="{contact_force_n}" offset_n="{tare_n}"/>
@@ -42,40 +58,38 @@
               </ReactiveFallback>
               <ReadTcpPose name="contact" pose="{contact_pose}"/>
               <Fallback name="straight in, or explore">
-                <DepthReached name="went straight in" reference="{attempt_start}" depth_m="{in_depth_m}"/>
-              <ReactiveSequence name="explore unless jammed">
-                <Inverter>
-                  <ContactForceAbove name="jammed sideways" threshold_n="{jam_force_n}"/>
-                </Inverter>
-                <ReactiveFallback name="rotary exploration">
-                  <Sequence name="fell in">
-                    <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
-                    <TorqueSpike name="strong torque" sign="any" threshold_nm="{fell_in_torque_nm}"/>
-                    <DepthReached name="and dipped" reference="{contact_pose}" depth_m="{latch_dip_m}"/>
-                  </Sequence>
-                  <DepthReached name="sank in" reference="{contact_pose}" depth_m="{fell_in_depth_m}"/>
-                  <ForceFailure>
-                    <SpiralForceSearch name="spiral keeping the normal force" force_n="{press_force_n}" pitch_m="{spiral_pitch_m}" max_radius_m="{spiral_radius_m}" speed_m_per_s="{spiral_speed_m_per_s}" duration_s="{explore_s}"/>
-                  </ForceFailure>
-                </ReactiveFallback>
-              </ReactiveSequence>
+                <DepthReached name="went straight in" reference="{top_pose}" depth_m="{in_opening_m}"/>
+                <ReactiveSequence name="explore unless jammed">
+                  <Inverter>
+                    <ContactForceAbove name="jammed sideways" threshold_n="{jam_force_n}"/>
+                  </Inverter>
+                  <ReactiveFallback name="rotary exploration">
+                    <Sequence name="fell in">
+                      <ForceDrop name="sudden force drop" rate_n_per_s="{drop_rate_n_per_s}"/>
+                      <TorqueSpike name="strong torque" sign="any" threshold_nm="{fell_in_torque_nm}"/>
+                      <DepthReached name="and dipped below the top" reference="{top_pose}" depth_m="{latch_dip_m}"/>
+                    </Sequence>
+                    <DepthReached name="sank into the opening" reference="{top_pose}" depth_m="{in_opening_m}"/>
+                    <ForceFailure>
+                      <SpiralForceSearch name="spiral keeping the normal force" force_n="{press_force_n}" pitch_m="{spiral_pitch_m}" max_radius_m="{spiral_radius_m}" speed_m_per_s="{spiral_speed_m_per_s}" duration_s="{explore_s}"/>
+                    </ForceFailure>
+                  </ReactiveFallback>
+                </ReactiveSequence>
+                <DepthReached name="jammed in the opening" reference="{top_pose}" depth_m="{in_opening_m}"/>
               </Fallback>
               <ReactiveFallback name="push in">
-                <DepthReached name="deep enough" reference="{contact_pose}" depth_m="{insert_depth_m}"/>
+                <DepthReached name="deep enough" reference="{top_pose}" depth_m="{insert_depth_m}"/>
                 <SpiralForceSearch name="push" force_n="{push_force_n}" max_radius_m="0" duration_s="{push_s}"/>
               </ReactiveFallback>
-              <Fallback name="in deep enough">
-                <DepthReached name="in, below the contact" reference="{contact_pose}" depth_m="{insert_depth_m}"/>
-                <DepthReached name="in, below the start" reference="{attempt_start}" depth_m="{deep_m}"/>
-              </Fallback>
+              <DepthReached name="in deep enough" reference="{top_pose}" depth_m="{inserted_m}"/>
             </Sequence>
             <ForceFailure>
               <Fallback name="withdraw or retreat">
                 <Sequence name="stopped on the key: wrong way round">
-                  <Fallback name="stopped about 1 mm in">
-                    <DepthReached name="1 mm below the contact" reference="{contact_pose}" depth_m="{key_stop_depth_m}"/>
-                    <DepthReached name="1 mm into the receptacle" reference="{attempt_start}" depth_m="{key_m}"/>
-                  </Fallback>
+                  <DepthReached name="in the opening" reference="{top_pose}" depth_m="{key_stop_depth_m}"/>
+                  <Inverter>
+                    <DepthReached name="no deeper than the key" reference="{top_pose}" depth_m="{key_max_m}"/>
+                  </Inverter>
                   <MoveLine name="withdraw" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
                   <TurnHalfAbout name="turn the plug half a turn" pose="{above}" pivot_in_tool="{tip_in_tool}" turned="{above}"/>
                 </Sequence>
@@ -85,10 +99,13 @@
           </Fallback>
         </Sequence>
       </RetryUntilSuccessful>
+      <SpiralForceSearch name="let the plug settle between the walls" force_n="{settle_force_n}" max_radius_m="0" compliant_speed_m_per_s="{settle_speed_m_per_s}" duration_s="{settle_s}" compliant_xy="true"/>
       <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
+      <SetGripForce name="loosen the grip" force_n="{release_grasp_force_n}"/>
       <GripperMoveTo name="release the plug" width_m="{release_width_m}" speed_m_per_s="0.05"/>
-      <ToolOffsetPose name="fingers back along their length" offset_in_tool="{back_off_in_tool}" pose="{backed_off}"/>
-      <MoveToPose name="back the fingers off plug and cable" target="{backed_off}" speed_m_per_s="0.02"/>
+      <PlanEscape name="look for the cable" fixture="{fixture}" between_rad="{escape_between_rad}" across_rad="{escape_across_rad}" forward_m="{escape_forward_m}" back_m="{escape_back_m}" escape="{escape}"/>
+      <MoveToPose name="out from under the cable" target="{escape}" speed_m_per_s="0.02"/>
+      <MoveLine name="up clear" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.02"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
@@ -147,6 +164,18 @@
       <input_port name="tolerance_m" type="double" default="0.001">How close the measured TCP must come to the end of the path, m.</input_port>
       <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
     </Action>
+    <Action ID="PlanEscape">
+      <MetadataFields><Metadata description="Finds the cable rising off the inserted plug with the overhead camera and plans the opened fingers&apos; move along their length out from under it."/></MetadataFields>
+      <input_port name="fixture" type="Pose2D">The socket, in B (the cloud is registered on its housing).</input_port>
+      <input_port name="between_rad" type="double" default="0.6">Angle of the cable from straight back along the fingers up to which it runs between them (no move), rad.</input_port>
+      <input_port name="across_rad" type="double" default="1.3">Angle up to which it crosses a finger&apos;s rear part (move forward), rad.</input_port>
+      <input_port name="forward_m" type="double" default="0.03">Forward move along the fingers, m.</input_port>
+      <input_port name="back_m" type="double" default="0.02">Backward move along the fingers (the cable sideways or ahead), m.</input_port>
+      <input_port name="min_height_m" type="double" default="0.03">Cable points higher than this count, m (the cable off the board).</input_port>
+      <input_port name="reach_m" type="double" default="0.15">Cable points nearer the socket than this count, m.</input_port>
+      <input_port name="min_points" type="int" default="5">Fewest cable points for the cable to count as seen.</input_port>
+      <output_port name="escape" type="Pose3">TCP pose with the fingers out from under the cable, in B.</output_port>
+    </Action>
     <Action ID="PlanInsert">
       <MetadataFields><Metadata description="Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket, in B.</input_port>
@@ -184,6 +213,11 @@
       <input_port name="first_exact" type="bool" default="true">Whether the first draw is the centre itself.</input_port>
       <output_port name="sample" type="Pose3">The drawn pose, in B.</output_port>
     </Action>
+    <Action ID="SetGripForce">
+      <MetadataFields><Metadata description="Sets the force of a grasp already holding, from where the fingers are."/></MetadataFields>
+      <input_port name="force_n" type="double" default="5.0">Grasp force, N (5 to 80).</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.01">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+    </Action>
     <Action ID="SpiralForceSearch">
       <MetadataFields><Metadata description="Presses down along B&apos;s z with a force while the position axes follow an Archimedean spiral about the start."/></MetadataFields>
       <input_port name="force_n" type="double" default="2.0">Force the tool exerts downward, N.</input_port>
@@ -192,6 +226,7 @@
       <input_port name="speed_m_per_s" type="double" default="0.004">Speed along the spiral, m/s.</input_port>
       <input_port name="compliant_speed_m_per_s" type="double" default="0.01">Speed limit along the compliant axis, m/s.</input_port>
       <input_port name="duration_s" type="double" default="10.0">How long to search before succeeding, s.</input_port>
+      <input_port name="compliant_xy" type="bool" default="false">Whether B&apos;s x and y are compliant with no force as well (the spiral then only moves the targets).</input_port>
     </Action>
     <Condition ID="TensionAbove">
       <MetadataFields><Metadata description="Succeeds while the shear along the cable (its tension, or a push along it) exceeds a threshold."/></MetadataFields>
@@ -225,8 +260,7 @@
       <input_port name="seed" type="int" default="0">Seed for re-sampling the start point.</input_port>
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force that ends the grasp of the overmould, N.</input_port>
       <input_port name="contact_gate_m" type="double" default="0.012">How far below the attempt's start a felt force may count as the housing, m.</input_port>
-      <input_port name="back_off_in_tool" type="Vector3" default="0;0;-0.03">Move of the opened fingers off the released plug, in T, m (back along their length: the cable leaves the overmould over a finger).</input_port>
-      <input_port name="latch_dip_m" type="double" default="0.0002">Sinking below the contact that confirms the force drop and torque latch, m.</input_port>
+      <input_port name="latch_dip_m" type="double" default="0.0003">Depth of the tip below the housing&apos;s top face that confirms the force drop and torque latch, m.</input_port>
       <input_port name="plug_grasp_force_n" type="double" default="30.0">Gripper force holding the plug, N (firm: a light hold lets the plug slide and tilt in the fingers at the first touch).</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.005">Speed limit of the force-controlled descent onto the housing, m/s.</input_port>
       <input_port name="descend_s" type="double" default="6.0">Longest force-controlled descent, s.</input_port>
@@ -254,9 +288,21 @@
       <input_port name="fell_in_depth_m" type="double" default="0.0006">Sinking below the contact that shows the plug fell in, m.</input_port>
       <input_port name="push_force_n" type="double" default="3.0">Downward force of the final push, N.</input_port>
       <input_port name="push_s" type="double" default="2.0">Longest final push, s.</input_port>
-      <input_port name="insert_depth_m" type="double" default="0.0105">Depth below the contact that counts as inserted, m.</input_port>
-      <input_port name="key_stop_depth_m" type="double" default="0.0006">Depth below the contact of a plug stopped on the key (wrong way round), m.</input_port>
-      <input_port name="release_width_m" type="double" default="0.06">Finger opening that lets go of the plug, wide of the cable above it, m.</input_port>
+      <input_port name="insert_depth_m" type="double" default="0.0112">Depth of the tip below the housing&apos;s top face that ends the push, m.</input_port>
+      <input_port name="key_stop_depth_m" type="double" default="0.0005">Least depth of the tip below the housing&apos;s top face of a plug stopped on the key (wrong way round), m.</input_port>
+      <input_port name="key_max_m" type="double" default="0.0025">Greatest depth of the tip below the housing&apos;s top face of a plug stopped on the key, m (the tongue is 1 mm down).</input_port>
+      <input_port name="in_opening_m" type="double" default="0.0005">Depth of the tip below the housing&apos;s top face that shows it is in the opening, m.</input_port>
+      <input_port name="inserted_m" type="double" default="0.0105">Depth of the tip below the housing&apos;s top face that counts as inserted, m.</input_port>
+      <input_port name="touch_offset_in_tool" type="Vector3" default="0;0;-0.0055">Offset in T from above the socket to above the housing&apos;s top face beside the opening, where the tip first touches to find the face&apos;s height in the tool, m.</input_port>
+      <input_port name="settle_force_n" type="double" default="1.0">Downward force while the inserted plug settles between the receptacle&apos;s walls, N.</input_port>
+      <input_port name="settle_speed_m_per_s" type="double" default="0.005">Speed limit of the settling, m/s.</input_port>
+      <input_port name="settle_s" type="double" default="0.6">How long the plug settles, s.</input_port>
+      <input_port name="escape_between_rad" type="double" default="0.6">Angle of the cable the camera sees leaving the released plug, from straight back along the fingers, up to which it runs between them (the fingers only lift), rad.</input_port>
+      <input_port name="escape_across_rad" type="double" default="1.3">Angle up to which it crosses over a finger's rear part (the fingers move forward along their length first), rad; beyond, they move back.</input_port>
+      <input_port name="escape_forward_m" type="double" default="0.03">Forward move out from under the cable, m (the gripper's body stays off the housing).</input_port>
+      <input_port name="escape_back_m" type="double" default="0.02">Backward move out from under the cable, m.</input_port>
+      <input_port name="release_grasp_force_n" type="double" default="5.0">Gripper force the plug is held with just before the release, N.</input_port>
+      <input_port name="release_width_m" type="double" default="0.10">Finger opening that lets go of the plug, m (wide: the cable's arc runs between the fingers).</input_port>
       <input_port name="ease_off_m" type="double" default="0.0005">Rise after the push before letting go, m (the fingers off the housing&apos;s top).</input_port>
       <input_port name="retreat_m" type="double" default="0.01">Withdrawal after a failed attempt, m.</input_port>
     </SubTree>

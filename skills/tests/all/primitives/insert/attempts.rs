@@ -46,6 +46,8 @@ struct Socket {
 
 const SOCKET: Vector2<f64> = Vector2::new(0.40, 0.20);
 const STIFFNESS_N_PER_M: f64 = 1000.0;
+/// The shipped parameters' finger opening that lets go of the plug, m.
+const RELEASE_WIDTH_M: f64 = 0.10;
 
 /// What the hook shares with the pad's script.
 #[derive(Default)]
@@ -369,10 +371,17 @@ fn insert_resamples_the_start_up_to_max_attempts_then_fails() {
             );
         }
     }
-    // Each attempt touched the housing's top and explored under force control.
+    // The tip first touched the housing's top face beside the opening (the
+    // face's height in the tool), then each attempt descended onto the housing
+    // and explored, all in force mode.
     let modes = force_modes(&mock);
-    // Each attempt descends onto the housing and explores in force mode.
-    assert_eq!(modes.len(), 8, "{modes:?}");
+    assert_eq!(modes.len(), 1 + 8, "{modes:?}");
+    assert!(reached(
+        &trace,
+        &def,
+        "the tip on the top face",
+        NodeStatus::Success
+    ));
     assert!(
         modes
             .iter()
@@ -415,11 +424,13 @@ fn insert_turns_a_wrong_way_plug_half_a_turn_and_tries_again() {
     let (mock, mut tree, def, status) = insert_into(socket, &[]);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
     let trace = tree.drain_trace();
+    // Stopped between 0.5 and 2.5 mm below the top face the tip touched.
+    assert!(reached(&trace, &def, "in the opening", NodeStatus::Success));
     assert!(reached(
         &trace,
         &def,
-        "1 mm into the receptacle",
-        NodeStatus::Success
+        "no deeper than the key",
+        NodeStatus::Failure
     ));
     assert_eq!(
         count_reached(&trace, &def, "withdraw", NodeStatus::Success),
@@ -472,12 +483,7 @@ fn insert_turns_a_wrong_way_plug_half_a_turn_and_tries_again() {
     let w = &activations(&mock, &trace, &def, "withdraw")[0];
     let d = displacement(w);
     assert!(d.z > 0.03 && d.xy().norm() < 1e-9, "{d:?}");
-    assert!(reached(
-        &trace,
-        &def,
-        "in, below the start",
-        NodeStatus::Success
-    ));
+    assert!(reached(&trace, &def, "in deep enough", NodeStatus::Success));
     assert_position_moves_within_limits(&mock);
 }
 
@@ -516,19 +522,37 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
     assert!(reached(&trace, &def, "strong torque", NodeStatus::Success));
     assert!(
         reached(&trace, &def, "fell in", NodeStatus::Success)
-            || reached(&trace, &def, "sank in", NodeStatus::Success)
+            || reached(&trace, &def, "sank into the opening", NodeStatus::Success)
     );
     assert!(reached(&trace, &def, "deep enough", NodeStatus::Success));
-    // Commands to the arm: position moves, the spiral in force mode (2 N
-    // down, z compliant), halted by the latch, the push (3 N), halted once
-    // deep enough, then the ease off in position.
+    // Commands to the arm: position moves, the touch on the top face (2 N
+    // down, z compliant), the descent and the spiral in force mode (2 N),
+    // halted by the latch, the push (3 N), halted once deep enough, the plug
+    // settling between the walls (1 N down, x and y compliant with no force),
+    // then position moves: the ease off, out from under the cable, up.
     let modes = force_modes(&mock);
     println!("force modes {modes:?}");
     let z_only = [false, false, true, false, false, false];
-    assert_eq!(modes, vec![(2.0, z_only), (2.0, z_only), (3.0, z_only)]);
+    let xyz = [true, true, true, false, false, false];
+    assert_eq!(
+        modes,
+        vec![
+            (2.0, z_only),
+            (2.0, z_only),
+            (2.0, z_only),
+            (3.0, z_only),
+            (1.0, xyz)
+        ]
+    );
     let calls = arm_calls(&mock);
     println!("arm calls {calls:?}");
-    let from = calls.iter().position(|c| *c == SetForceMode).unwrap_or(0);
+    let firsts: Vec<usize> = calls
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c == SetForceMode)
+        .map(|(i, _)| i)
+        .collect();
+    let from = firsts.get(1).copied().unwrap_or(0);
     assert_eq!(
         &calls[from..],
         &[
@@ -544,6 +568,9 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
             StreamPose,
             EndForceMode,
             Stop,
+            SetForceMode,
+            StreamPose,
+            EndForceMode,
             StreamPose
         ]
     );
@@ -560,42 +587,56 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
             .all(|p| (p.translation.vector - push[0].translation.vector).norm() < 1e-12),
         "the push holds the place it fell in"
     );
-    // Commands to the gripper: let go of the cable, grasp the overmould, let go of the plug.
+    // Commands to the gripper: let go of the cable, grasp the overmould,
+    // loosen to the gripper's least force, let go of the plug wide.
     let g = gripper_commands(&mock);
     println!("gripper {g:?}");
     assert!(
         matches!(g.first(), Some(GripperCommand::MoveTo { width_m, .. }) if (*width_m - 0.03).abs() < 1e-9)
     );
-    assert_eq!(
-        g.iter()
-            .filter(|c| matches!(c, GripperCommand::Grasp { .. }))
-            .count(),
-        1
-    );
+    let grasps: Vec<f64> = g
+        .iter()
+        .filter_map(|c| match c {
+            GripperCommand::Grasp { force_n, .. } => Some(*force_n),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(grasps, vec![30.0, 5.0], "{g:?}");
     assert!(
-        matches!(g.last(), Some(GripperCommand::MoveTo { width_m, .. }) | Some(GripperCommand::Release { width_m, .. }) if (*width_m - 0.06).abs() < 1e-9),
+        matches!(g.last(), Some(GripperCommand::MoveTo { width_m, .. }) | Some(GripperCommand::Release { width_m, .. }) if (*width_m - RELEASE_WIDTH_M).abs() < 1e-9),
         "{g:?}"
     );
-    // The tip ended down the receptacle, the TCP eased off by 0.5 mm; the
-    // opened fingers then backed off 30 mm along their length (T's -z).
-    let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
-        panic!("no end pose")
-    };
-    let back = end.rotation * Vector3::new(0.0, 0.0, -0.03);
-    println!(
-        "backed off by ({:.1}, {:.1}, {:.1}) mm",
-        back.x * 1e3,
-        back.y * 1e3,
-        back.z * 1e3
-    );
-    assert!(back.z > 0.0, "backing off rises from the housing");
-    let tip_z = (end * Point3::from(tip_in_tool())).z - back.z;
-    let below_face = cablebt_core::spec::connector::HEIGHT_M - tip_z;
+    // The tip was down the receptacle when the fingers let go (the TCP eased
+    // off by 0.5 mm); the camera sees no cable in this cloud, so it is under
+    // the gripper, between the fingers: no move along them; then up.
+    let eased = activations(&mock, &trace, &def, "ease off the push")[0]
+        .last()
+        .copied()
+        .unwrap_or_else(Isometry3::identity);
+    let below_face =
+        cablebt_core::spec::connector::HEIGHT_M - (eased * Point3::from(tip_in_tool())).z;
     println!("tip {:.2} mm down the receptacle", below_face * 1e3);
     assert!(
         below_face > 0.0105 && below_face <= cablebt_core::spec::connector::RECEPTACLE_DEPTH_M,
         "tip {:.2} mm in",
         below_face * 1e3
     );
+    assert!(reached(
+        &trace,
+        &def,
+        "look for the cable",
+        NodeStatus::Success
+    ));
+    let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
+        panic!("no end pose")
+    };
+    let d = end.translation.vector - eased.translation.vector;
+    println!(
+        "ended ({:.1}, {:.1}, {:.1}) mm from the release",
+        d.x * 1e3,
+        d.y * 1e3,
+        d.z * 1e3
+    );
+    assert!(d.xy().norm() < 1e-3 && d.z > 0.045, "{d:?}");
     assert_position_moves_within_limits(&mock);
 }

@@ -188,3 +188,71 @@ fn insert_lets_go_parks_looks_and_fails_without_a_plug_in_view() {
         "{last:?}"
     );
 }
+
+/// Leaving the released plug: the fingers stay when the cable's arc runs
+/// between them (straight back along them, or not seen: under the gripper),
+/// move forward along their length when it crosses a finger's rear part, and
+/// back when it leaves sideways or ahead of the tips.
+#[test]
+fn the_escape_moves_the_fingers_along_their_length_out_from_under_the_cable() {
+    use cablebt_skills::leaves::insert::{EscapeRule, escape_along};
+    let rule = EscapeRule {
+        between_rad: 0.6,
+        across_rad: 1.3,
+        forward_m: 0.03,
+        back_m: 0.02,
+    };
+    // The fingers point along +x (T's z): straight back is -x.
+    let along = Vector2::x();
+    let at = |deg: f64| {
+        let a = deg.to_radians();
+        escape_along(Some(Vector2::new(a.cos(), a.sin())), along, &rule)
+    };
+    for (deg, want) in [
+        (180.0, 0.0),
+        (150.0, 0.0),
+        (-150.0, 0.0),
+        (130.0, 0.03),
+        (-120.0, 0.03),
+        (90.0, -0.02),
+        (-60.0, -0.02),
+        (0.0, -0.02),
+    ] {
+        let got = at(deg);
+        println!(
+            "cable toward {deg} deg: {:.0} mm along the fingers",
+            got * 1e3
+        );
+        assert!((got - want).abs() < 1e-12, "{deg} deg: {got}");
+    }
+    assert_eq!(escape_along(None, along, &rule), 0.0);
+}
+
+/// The cable's departure seen in a synthetic cloud: the white points above
+/// the housing on one side of the socket, the board's and the housing's
+/// points ignored.
+#[test]
+fn the_cable_departure_is_the_mean_direction_of_the_cable_above_the_housing() {
+    use cablebt_core::spec;
+    use cablebt_skills::leaves::insert::cable_departure;
+    let socket = Vector2::new(0.40, 0.20);
+    let mut pts = cloud(socket, Vector2::new(0.20, 0.30), Vector3::zeros());
+    let dir = Vector2::new(0.6, 0.8);
+    for k in 1..40 {
+        let d = 0.012 + f64::from(k) * 0.002;
+        let p = socket + dir * d;
+        pts.push((Point3::new(p.x, p.y, 0.06), spec::cable::COLOUR));
+    }
+    // The cable lying on the board is not the arc.
+    for k in 1..40 {
+        let p = socket + Vector2::new(-1.0, 0.0) * (0.012 + f64::from(k) * 0.002);
+        pts.push((Point3::new(p.x, p.y, 0.002), spec::cable::COLOUR));
+    }
+    let (seen, n) = cable_departure(&pts, socket, 0.03, 0.01, 0.15);
+    let seen = seen.unwrap_or_else(Vector2::zeros);
+    println!("seen toward ({:.3}, {:.3}) from {n} points", seen.x, seen.y);
+    assert_eq!(n, 39);
+    assert!((seen - dir).norm() < 1e-6, "{seen:?}");
+    let (none, n) = cable_departure(&pts[..pts.len() - 78], socket, 0.03, 0.01, 0.15);
+    assert!(none.is_none() && n == 0);
+}
