@@ -37,6 +37,7 @@
           </Sequence>
           <SpiralForceSearch name="down onto the top" force_n="{press_force_n}" max_radius_m="0" compliant_speed_m_per_s="{descend_speed_m_per_s}" duration_s="{descend_s}"/>
         </ReactiveFallback>
+        <SpiralForceSearch name="rest on the top face" force_n="{press_force_n}" max_radius_m="0" compliant_speed_m_per_s="{descend_speed_m_per_s}" duration_s="{rest_s}"/>
         <ReadTcpPose name="the tip on the top face" pose="{top_pose}"/>
         <MoveLine name="off the top face" direction="0;0;1" distance_m="{retreat_m}" speed_m_per_s="0.02"/>
       </Sequence>
@@ -293,6 +294,7 @@
       <input_port name="key_max_m" type="double" default="0.0025">Greatest depth of the tip below the housing&apos;s top face of a plug stopped on the key, m (the tongue is 1 mm down).</input_port>
       <input_port name="in_opening_m" type="double" default="0.0005">Depth of the tip below the housing&apos;s top face that shows it is in the opening, m.</input_port>
       <input_port name="inserted_m" type="double" default="0.0105">Depth of the tip below the housing&apos;s top face that counts as inserted, m.</input_port>
+      <input_port name="rest_s" type="double" default="0.3">How long the tip rests pressed on the top face before its height is read, s.</input_port>
       <input_port name="touch_offset_in_tool" type="Vector3" default="0;0;-0.0055">Offset in T from above the socket to above the housing&apos;s top face beside the opening, where the tip first touches to find the face&apos;s height in the tool, m.</input_port>
       <input_port name="settle_force_n" type="double" default="1.0">Downward force while the inserted plug settles between the receptacle&apos;s walls, N.</input_port>
       <input_port name="settle_speed_m_per_s" type="double" default="0.005">Speed limit of the settling, m/s.</input_port>
