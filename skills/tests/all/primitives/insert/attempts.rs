@@ -371,11 +371,11 @@ fn insert_resamples_the_start_up_to_max_attempts_then_fails() {
             );
         }
     }
-    // The tip first touched the housing's top face beside the opening (the
-    // face's height in the tool), then each attempt descended onto the housing
+    // The tip first touched the housing's top face beside the opening and
+    // rested on it (the face's height in the tool), then each attempt descended onto the housing
     // and explored, all in force mode.
     let modes = force_modes(&mock);
-    assert_eq!(modes.len(), 1 + 8, "{modes:?}");
+    assert_eq!(modes.len(), 2 + 8, "{modes:?}");
     assert!(reached(
         &trace,
         &def,
@@ -525,8 +525,8 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
             || reached(&trace, &def, "sank into the opening", NodeStatus::Success)
     );
     assert!(reached(&trace, &def, "deep enough", NodeStatus::Success));
-    // Commands to the arm: position moves, the touch on the top face (2 N
-    // down, z compliant), the descent and the spiral in force mode (2 N),
+    // Commands to the arm: position moves, the touch on the top face and the
+    // rest on it (2 N down, z compliant), the descent and the spiral in force mode (2 N),
     // halted by the latch, the push (3 N), halted once deep enough, the plug
     // settling between the walls (1 N down, x and y compliant with no force),
     // then position moves: the ease off, out from under the cable, up.
@@ -537,6 +537,7 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
     assert_eq!(
         modes,
         vec![
+            (2.0, z_only),
             (2.0, z_only),
             (2.0, z_only),
             (2.0, z_only),
@@ -552,7 +553,7 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
         .filter(|(_, c)| **c == SetForceMode)
         .map(|(i, _)| i)
         .collect();
-    let from = firsts.get(1).copied().unwrap_or(0);
+    let from = firsts.get(2).copied().unwrap_or(0);
     assert_eq!(
         &calls[from..],
         &[
