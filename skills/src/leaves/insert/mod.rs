@@ -22,10 +22,13 @@ use crate::library::{NodeLibrary, NodeSpec};
 use crate::ports::{PortSpec, PortType};
 use crate::{NodeCategory, NodeStatus};
 
-/// A point of the cloud in B with its colour.
-type Coloured = (Point3<f64>, [u8; 3]);
+mod escape;
+pub use escape::{EscapeRule, PlanEscape, cable_departure, escape_along};
 
-fn near_colour(c: [u8; 3], want: [u8; 3], tol: i32) -> bool {
+/// A point of the cloud in B with its colour.
+pub(crate) type Coloured = (Point3<f64>, [u8; 3]);
+
+pub(crate) fn near_colour(c: [u8; 3], want: [u8; 3], tol: i32) -> bool {
     c.iter()
         .zip(want.iter())
         .all(|(&a, &b)| (i32::from(a) - i32::from(b)).abs() <= tol)
@@ -56,7 +59,7 @@ fn densest(points: &[Point3<f64>], radius_m: f64) -> Option<(Point3<f64>, usize)
 }
 
 /// Colour tolerance of the fixture, shell and overmould colours, per channel.
-const COLOUR_TOLERANCE: i32 = 12;
+pub(crate) const COLOUR_TOLERANCE: i32 = 12;
 /// Radius of the shell's cluster, m (the shell's top is 12 x 12 mm).
 const SHELL_CLUSTER_M: f64 = 0.008;
 /// Fewest shell points for a plug to count as seen.
@@ -78,9 +81,10 @@ pub struct SeenPlug {
     pub shift: (Vector2<f64>, usize),
 }
 
-/// Finds the plug in a cloud given in B, registered on the socket's housing:
-/// the housing's top face's centroid is moved to `socket` (the task's pose).
-pub fn find_plug(cloud: &[Coloured], socket: &Pose2D) -> Result<SeenPlug, String> {
+/// The shift that moves the cloud's socket housing onto `socket` (the task's
+/// pose; the housing's top face is where the task says the socket is, so the
+/// camera's calibration error cancels), and the housing's points.
+pub fn housing_shift(cloud: &[Coloured], socket: &Pose2D) -> Result<(Vector3<f64>, usize), String> {
     use spec::connector::HEIGHT_M;
     let top: Vec<Point3<f64>> = cloud
         .iter()
@@ -104,6 +108,13 @@ pub fn find_plug(cloud: &[Coloured], socket: &Pose2D) -> Result<SeenPlug, String
         .collect();
     let housing = centroid(&ring).ok_or("the socket's housing is not in the cloud")?;
     let shift = Vector3::new(socket.x - housing.x, socket.y - housing.y, 0.0);
+    Ok((shift, ring.len()))
+}
+
+/// Finds the plug in a cloud given in B, registered on the socket's housing:
+/// the housing's top face's centroid is moved to `socket` (the task's pose).
+pub fn find_plug(cloud: &[Coloured], socket: &Pose2D) -> Result<SeenPlug, String> {
+    let (shift, housing_points) = housing_shift(cloud, socket)?;
     tracing::debug!(
         dx_mm = shift.x * 1e3,
         dy_mm = shift.y * 1e3,
@@ -152,7 +163,7 @@ pub fn find_plug(cloud: &[Coloured], socket: &Pose2D) -> Result<SeenPlug, String
         overmould_centre: centre,
         axis,
         points: (n_shell, overmould.len()),
-        shift: (shift.xy(), ring.len()),
+        shift: (shift.xy(), housing_points),
     })
 }
 
@@ -238,7 +249,9 @@ impl Leaf for LocatePlug {
 /// Force-controlled search: compliant along B's z pressing down with
 /// `force_n`, the position axes on an Archimedean spiral about the start
 /// (`pitch_m` between turns, out to `max_radius_m`, then round that circle) at
-/// a steady speed; the orientation held. Succeeds after `duration_s`.
+/// a steady speed; the orientation held. Succeeds after `duration_s`. With
+/// `compliant_xy` the position axes are compliant too, with no force (the tool
+/// gives way sideways, as a held plug settling between the receptacle's walls).
 #[derive(Default)]
 pub struct SpiralForceSearch {
     run: Option<SpiralRun>,
@@ -265,17 +278,23 @@ impl SpiralForceSearch {
             let v: f64 = ctx.input::<f64>("speed_m_per_s")?.abs();
             let compliant: f64 = ctx.input::<f64>("compliant_speed_m_per_s")?.abs();
             let duration_s: f64 = ctx.input("duration_s")?;
+            let lateral: bool = ctx.input("compliant_xy")?;
+            let compliant = compliant.min(max_linear_speed());
             let task_frame_in_base = cablebt_core::frames::base_from_board()
                 * Isometry3::from_parts(start.translation, UnitQuaternion::identity());
             ctx.set_force_mode(&ForceModeCommand {
                 task_frame_in_base,
-                selection: [false, false, true, false, false, false],
+                selection: [lateral, lateral, true, false, false, false],
                 wrench_in_task: Wrench {
                     force_n: Vector3::new(0.0, 0.0, -force),
                     torque_nm: Vector3::zeros(),
                 },
                 compliant_speed_limit: Twist {
-                    linear_m_per_s: Vector3::new(0.0, 0.0, compliant.min(max_linear_speed())),
+                    linear_m_per_s: if lateral {
+                        Vector3::repeat(compliant)
+                    } else {
+                        Vector3::new(0.0, 0.0, compliant)
+                    },
                     angular_rad_per_s: Vector3::zeros(),
                 },
             })?;
@@ -405,7 +424,52 @@ impl Leaf for ToolOffsetPose {
     fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
 }
 
+/// Sets the force of a grasp already holding (a grasp at the new force from
+/// where the fingers are), and succeeds once the gripper reports it done: the
+/// held plug loosened before the release.
+#[derive(Default)]
+pub struct SetGripForce {
+    op: Option<cablebt_hw::Operation>,
+}
+
+impl Leaf for SetGripForce {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        use cablebt_hw::OpState;
+        let Some(op) = &self.op else {
+            let force: f64 = ctx.input("force_n")?;
+            let speed: f64 = ctx.input("speed_m_per_s")?;
+            let force = force.clamp(spec::gripper::MIN_FORCE_N, spec::gripper::MAX_FORCE_N);
+            let speed = speed.abs().min(spec::gripper::MAX_SPEED_M_PER_S);
+            self.op = Some(ctx.rig.gripper.grasp(force, speed)?);
+            ctx.set_detail(format!("grasp force {force:.1} N"));
+            return Ok(NodeStatus::Running);
+        };
+        match op.poll() {
+            OpState::Running => Ok(NodeStatus::Running),
+            OpState::Succeeded => {
+                self.op = None;
+                Ok(NodeStatus::Success)
+            }
+            OpState::Failed(e) => {
+                self.op = None;
+                Err(LeafError::from(e))
+            }
+            OpState::Cancelled => {
+                self.op = None;
+                Err(LeafError::Failed("the grasp was cancelled".into()))
+            }
+        }
+    }
+
+    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
+        if self.op.take().is_some() {
+            let _ = ctx.rig.gripper.stop();
+        }
+    }
+}
+
 pub(crate) fn register(lib: &mut NodeLibrary) {
+    escape::register(lib);
     use PortType::{Float, Pose2D as P2, Pose3, Vector3 as V3};
     let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
     lib.add(NodeSpec::leaf(
@@ -433,8 +497,23 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             f("speed_m_per_s", "0.004", "Speed along the spiral, m/s."),
             f("compliant_speed_m_per_s", "0.01", "Speed limit along the compliant axis, m/s."),
             f("duration_s", "10.0", "How long to search before succeeding, s."),
+            PortSpec::input("compliant_xy", PortType::Bool, Some("false"), "Whether B's x and y are compliant with no force as well (the spiral then only moves the targets)."),
         ],
         || Box::new(SpiralForceSearch::default()),
+    ));
+    lib.add(NodeSpec::leaf(
+        "SetGripForce",
+        NodeCategory::Action,
+        "Sets the force of a grasp already holding, from where the fingers are.",
+        vec![
+            f("force_n", "5.0", "Grasp force, N (5 to 80)."),
+            f(
+                "speed_m_per_s",
+                "0.01",
+                "Finger speed, m/s (capped at the gripper's limit).",
+            ),
+        ],
+        || Box::new(SetGripForce::default()),
     ));
     lib.add(NodeSpec::leaf(
         "DepthReached",
