@@ -1,9 +1,12 @@
-//! slot: down to the board, loosen and slide along the cable beside the slot
-//! to past its far end, grip, pull the span taut, lift over the walls, swing
-//! until the span passes the slot's mouth, lower onto the walls, onto the
+//! slot: swing aside about the previous fixture, down to the board, loosen
+//! and slide along the cable (radially from the previous fixture) beside the
+//! slot to past its far end, grip, pull the span taut, lift over the walls,
+//! swing until the span passes the slot's mouth, lower onto the walls, onto the
 //! slot's axis past its far end, straighten, straight down; on an in-plane
 //! torque spike wiggle across the slot while descending until the torque
-//! clears, then straight down again; a bounded number of wiggles; hand off gripping.
+//! clears, then straight down again; a bounded number of wiggles; a tug across
+//! the slot that the walls must resist (the cable seated), a bounded redo when
+//! they do not; hand off gripping.
 
 use cablebt_hw::mock::{GripperCommand, MockRig};
 use cablebt_hw::{ArmCall, GripperCall};
@@ -18,13 +21,24 @@ use crate::harness::{
     tcp_in_board, tool_down_at,
 };
 
-use ArmCall::{Stop, StreamPose};
+use ArmCall::Stop;
 
 /// The slot at (0.30, 0.20) along B's x, the previous fixture at (0.15, 0.20),
 /// the cable held from (0.25, 0.20, 5 cm). Below `wall_z` the cable presses on
 /// a wall (0.02 N m), over the axis past the far end, until the wiggle has moved it `clear_m` sideways (never,
 /// if `None`).
 fn slot(
+    wall_z: Option<f64>,
+    clear_m: Option<f64>,
+    extra: &[(&str, &str)],
+) -> (MockRig, Tree, TreeDef, NodeStatus) {
+    slot_seated(true, wall_z, clear_m, extra)
+}
+
+/// As [`slot`]; `seated` says whether the cable down past the far end is in
+/// the channel (a tug across then meets the walls).
+fn slot_seated(
+    seated: bool,
     wall_z: Option<f64>,
     clear_m: Option<f64>,
     extra: &[(&str, &str)],
@@ -36,6 +50,12 @@ fn slot(
     mock.touch.script_fn(move |_, arm, g| {
         let mut st = pad_from_gripper(g);
         let p = tcp_in_board(arm).translation.vector;
+        // Down past the far end, the cable in the channel: a tug across the
+        // slot meets the walls, felt as tension along the cable.
+        let off = (p.y - 0.20).abs();
+        if p.x > 0.33 && p.z < 0.012 && off > 0.004 && off < 0.012 && seated {
+            st.shear_n.x = 1.0;
+        }
         let Some(wall_z) = wall_z else { return st };
         // Over the slot's axis past its far end (not the slide beside it).
         let over_axis = p.x > 0.33 && (p.y - 0.20).abs() < 0.005;
@@ -71,9 +91,10 @@ fn held_x() -> f64 {
 fn slot_slides_beside_the_slot_swings_over_and_goes_straight_down() {
     let (mock, mut tree, def, status) = slot(None, None, &[]);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
-    assert!(
-        arm_calls(&mock).iter().all(|c| *c == StreamPose),
-        "never stopped: {:?}",
+    assert_eq!(
+        arm_calls(&mock).iter().filter(|c| **c == Stop).count(),
+        1,
+        "stopped only where the tug meets the walls: {:?}",
         arm_calls(&mock)
     );
     assert_eq!(
@@ -83,20 +104,40 @@ fn slot_slides_beside_the_slot_swings_over_and_goes_straight_down() {
     );
     let trace = tree.drain_trace();
     let slide = &activations(&mock, &trace, &def, "slide beside the slot")[0];
-    assert!(
-        slide
-            .iter()
-            .all(|p| (p.translation.z - 0.001).abs() < 1e-6 && p.translation.y > 0.2 + 0.03),
-        "the slide runs on the board, 3.2 cm beside the axis"
+    // Radial from the clamp's exit (0.17, 0.20), T's x along the line, the
+    // fingers (10.5 mm across, 10 mm along) clear of the walls.
+    let exit = nalgebra::Vector2::new(0.17, 0.20);
+    let first = slide[0].translation.vector.xy();
+    let last = slide.last().unwrap().translation.vector.xy();
+    let line = (last - first).normalize();
+    let radial = (first - exit).normalize();
+    let yaw = cablebt_skills::geometry::heading_of(slide.last().unwrap());
+    println!(
+        "slide from {first} to {last}, {:.1} deg off the axis, T's x at {:.1} deg",
+        line.y.atan2(line.x).to_degrees(),
+        yaw.to_degrees()
     );
-    let last = slide.last().unwrap().translation.x;
     assert!(
-        (last - held_x()).abs() < 1e-6,
-        "slid to {last} m, past the far end"
+        slide.iter().all(|p| (p.translation.z - 0.001).abs() < 1e-6),
+        "the slide runs on the board"
+    );
+    assert!((line - radial).norm() < 1e-3, "radial from the exit");
+    assert!((yaw - line.y.atan2(line.x)).abs() < 1e-3, "T's x along it");
+    for p in slide {
+        let q = p.translation.vector.xy();
+        let near = nalgebra::Vector2::new(q.x.clamp(0.275, 0.325), q.y.clamp(0.188, 0.212));
+        assert!(
+            (q - near).norm() > 0.0105,
+            "the fingers clear the walls at {q}"
+        );
+    }
+    assert!(
+        (last - exit).norm() > held_x() - 0.17,
+        "slid out past the far end's distance"
     );
     let swing = &activations(&mock, &trace, &def, "swing over the mouth")[0];
     assert!(
-        swing.iter().all(|p| (p.translation.z - 0.045).abs() < 1e-6),
+        swing.iter().all(|p| p.translation.z > 0.025 + 0.01),
         "the swing runs over the walls"
     );
     let mouth = swing.last().unwrap().translation.vector;
@@ -126,8 +167,8 @@ fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
     let calls = arm_calls(&mock);
     assert_eq!(
         calls.iter().filter(|c| **c == Stop).count(),
-        2,
-        "stopped by the spike, then when it clears: {calls:?}"
+        3,
+        "stopped by the spike, when it clears, and where the tug meets the walls: {calls:?}"
     );
     let trace = tree.drain_trace();
     let downs = activations(&mock, &trace, &def, "down into the slot");
@@ -182,7 +223,11 @@ fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
 /// then Failure with the count, still holding the cable.
 #[test]
 fn slot_gives_up_after_max_wiggles_without_letting_go() {
-    let (mock, mut tree, def, status) = slot(Some(0.0199), None, &[("max_wiggles", "2")]);
+    let (mock, mut tree, def, status) = slot(
+        Some(0.0199),
+        None,
+        &[("max_wiggles", "2"), ("max_seat_attempts", "1")],
+    );
     assert_eq!(status, NodeStatus::Failure);
     let reason = tree.failure_reason().unwrap();
     assert!(
@@ -212,37 +257,92 @@ fn slot_gives_up_after_max_wiggles_without_letting_go() {
 
 /// The issue: "confirm by touch that the cable is seated (a lateral tug that
 /// the walls resist) before release; a bounded redo when it is not". Here the
-/// cable reaches the bottom but lies on the slot's rim: a tug across the slot
-/// meets no wall torque, so the slot must not hand off. Today it hands off
-/// (still gripping) at the bottom of the descent unchecked, with no tug (the
-/// perception's in-plane torque wanders by about 0.004 N m at rest and the gel
-/// barely sees loads along T's y, so no seated check has been found that the
-/// simulated pad shows).
+/// cable reaches the bottom but is not in the channel: a tug across the slot
+/// meets no resistance (no tension rises along the cable), so the slot redoes
+/// the seating (back up onto the axis, straighten, descend, tug) up to
+/// `max_seat_attempts` times, then fails still gripping.
 #[test]
-#[ignore = "not yet in the tree: no seated check (a lateral tug the walls resist) before release, no redo"]
 fn slot_checks_the_cable_is_seated_before_letting_go() {
-    // No wall anywhere: nothing resists a tug, so the cable is not in the slot.
-    let (mock, mut tree, def, status) = slot(None, None, &[]);
+    let (mock, mut tree, def, status) =
+        slot_seated(false, None, None, &[("max_seat_attempts", "3")]);
     assert_eq!(
         status,
         NodeStatus::Failure,
         "an unseated cable is not handed off"
     );
+    let reason = tree.failure_reason().unwrap();
+    assert!(
+        reason.contains("seat, checked by a tug") && reason.contains("gave up after 3 attempts"),
+        "{reason}"
+    );
     let trace = tree.drain_trace();
-    let t_down =
-        crate::harness::times_reached(&trace, &def, "down into the slot", NodeStatus::Success)[0];
-    let tug = crate::harness::streamed_in_board(&mock)
-        .into_iter()
-        .filter(|(t, _)| *t > t_down)
-        .map(|(_, p)| (p.translation.y - 0.20).abs())
-        .fold(0.0, f64::max);
-    assert!(tug > 0.001, "a lateral tug of {tug} m after the descent");
+    let tugs = activations(&mock, &trace, &def, "tug across");
+    let downs = activations(&mock, &trace, &def, "down into the slot");
+    println!("{} tugs, {} descents", tugs.len(), downs.len());
+    assert_eq!(tugs.len(), 3, "one tug a seating, bounded");
+    assert_eq!(downs.len(), 3, "each redo descends again");
+    for t in &tugs {
+        let side = (t.last().unwrap().translation.y - 0.20).abs();
+        assert!((side - 0.008).abs() < 1e-6, "a lateral tug of {side} m");
+    }
     assert!(
         !gripper_commands(&mock)
             .iter()
+            .skip_while(|c| !matches!(c, GripperCommand::Grasp { .. }))
             .any(|c| matches!(c, GripperCommand::Release { .. })),
         "not let go"
     );
+    assert!(tree.blackboard("end").is_none());
+}
+
+/// Seated on the second try: the first tug meets nothing, the redo's does.
+#[test]
+fn slot_redoes_an_unseated_cable_once_then_hands_off() {
+    let mock = MockRig::new();
+    let start = tool_down_at(0.25, 0.20, 0.05, 0.0);
+    holding_at(&mock, &start);
+    // The first tug's whole length (8 mm at 3 mm/s) meets nothing; a tug
+    // more than 5 s after it began is resisted.
+    let first_out = Mutex::new(None::<f64>);
+    mock.touch.script_fn(move |t, arm, g| {
+        let mut st = pad_from_gripper(g);
+        let p = tcp_in_board(arm).translation.vector;
+        let off = (p.y - 0.20).abs();
+        let out = p.x > 0.33 && p.z < 0.012 && off > 0.004 && off < 0.012;
+        let mut first = first_out.lock();
+        if out && first.is_none() {
+            *first = Some(t);
+        }
+        if out && first.is_some_and(|t0| t > t0 + 5.0) {
+            st.shear_n.x = 1.0;
+        }
+        st
+    });
+    let start = pose_literal(&start);
+    let (mut tree, def) = shipped(
+        &mock,
+        "slot",
+        &[
+            ("fixture", "0.30;0.20;0"),
+            ("prev_fixture", "0.15;0.20;0"),
+            ("next_fixture", "0.45;0.20;0"),
+            ("start_pose", start.as_str()),
+            ("end_pose", "{end}"),
+        ],
+    );
+    let (status, _) = run(&mock, &mut tree, DT, 200.0);
+    assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
+    let trace = tree.drain_trace();
+    let seatings =
+        crate::harness::times_reached(&trace, &def, "onto the slot's axis", NodeStatus::Success);
+    let tugs = activations(&mock, &trace, &def, "tug across");
+    println!("seatings at {seatings:?}, {} tugs", tugs.len());
+    assert_eq!(seatings.len(), 2, "one redo");
+    assert_eq!(tugs.len(), 2, "a tug a seating");
+    let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
+        panic!("no end pose")
+    };
+    assert!((end.translation.vector - Vector3::new(held_x(), 0.20, 0.006)).norm() < 1e-3);
 }
 
 /// The issue's hand-offs: "a re-tension branch catches a cable that slackened
@@ -320,7 +420,14 @@ fn slot_near_the_board_edge_slides_on_the_side_inside_the_workspace() {
     let mock = MockRig::new();
     let start = tool_down_at(0.25, 0.43, 0.05, 0.0);
     holding_at(&mock, &start);
-    mock.touch.script_fn(|_, _, g| pad_from_gripper(g));
+    mock.touch.script_fn(|_, arm, g| {
+        let mut st = pad_from_gripper(g);
+        let p = tcp_in_board(arm).translation.vector;
+        if p.x > 0.33 && p.z < 0.012 && (p.y - 0.43).abs() > 0.004 {
+            st.shear_n.x = 1.0;
+        }
+        st
+    });
     let start = pose_literal(&start);
     let ports = vec![
         ("fixture", "0.30;0.43;0"),
