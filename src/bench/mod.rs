@@ -65,6 +65,11 @@ pub struct TrialRecord {
     /// How the trial's scene parsed (vision trials only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parse: Option<ParseCheck>,
+    /// How many of the task's fixtures the referee found holding at the end,
+    /// after the release, of how many (`None`: the trial never ran). How far
+    /// along the route a failed trial got, from the physical state only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fixtures_held: Option<(usize, usize)>,
 }
 
 /// A vision trial's parse, checked against the trial's true fixtures.
@@ -486,6 +491,31 @@ impl Report {
                 m("D")
             );
         }
+        if self.benchmark.starts_with("pipeline") {
+            let held: Vec<String> = self
+                .rows
+                .iter()
+                .filter_map(|row| {
+                    let counts: Vec<(usize, usize)> = self
+                        .trials
+                        .iter()
+                        .filter(|t| t.row == row.name)
+                        .filter_map(|t| t.fixtures_held)
+                        .collect();
+                    let n = counts.len();
+                    let of = counts.iter().map(|c| c.1).max()?;
+                    let mean = counts.iter().map(|c| c.0).sum::<usize>() as f64 / n as f64;
+                    Some(format!("{} {mean:.1} of {of}", row.name))
+                })
+                .collect();
+            if !held.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "\nfixtures holding at the end (the referee, after the release), mean a trial: {}",
+                    held.join(", ")
+                );
+            }
+        }
         if parses {
             let _ = writeln!(
                 out,
@@ -544,6 +574,7 @@ mod tests {
             wall_time_s: 1.0,
             execution: None,
             parse: None,
+            fixtures_held: None,
         }
     }
 

@@ -241,6 +241,15 @@ pub(crate) fn record(
                 .unwrap_or_default()
         )),
         parse: None,
+        fixtures_held: Some((
+            outcome
+                .verdict
+                .per_fixture
+                .iter()
+                .filter(|f| f.holds)
+                .count(),
+            outcome.verdict.per_fixture.len(),
+        )),
     }
 }
 
@@ -258,6 +267,7 @@ pub(crate) fn errored(spec: &TrialSpec, problem: String, started: Instant) -> Tr
         wall_time_s: started.elapsed().as_secs_f64(),
         execution: None,
         parse: None,
+        fixtures_held: None,
     }
 }
 
