@@ -47,8 +47,8 @@ async fn validate_task_returns_the_assembled_tree_without_moving() {
     assert_eq!(root.parent_id, None);
     assert_eq!(
         root.children.len(),
-        7,
-        "a hand-off read, then six primitives"
+        12,
+        "a hand-off read, then six primitives with a re-tension between each two"
     );
     let primitives: Vec<(u32, String, String)> = tree
         .nodes
@@ -602,8 +602,9 @@ async fn a_watcher_that_does_not_read_never_holds_up_the_loop() {
     server.stop().await;
 }
 
-/// The plain cell-like mock has no board or pegs to feel: the first pivot's
-/// tuck never finds the board and the run aborts with the tree's own reason.
+/// The plain cell-like mock has no board, walls or pegs to feel: the first
+/// slot's seated check never feels the walls resist its tug, and the run aborts
+/// with the tree's own reason, naming where.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_failing_tree_aborts_with_its_failure_reason() {
     let server = TestServer::start_with(
@@ -622,7 +623,7 @@ async fn a_failing_tree_aborts_with_its_failure_reason() {
     let result = final_result(&events);
     assert_eq!(result.state(), v1::ExecutionState::Aborted);
     assert!(
-        result.failure_reason.contains("route[2] pivot peg-1"),
+        result.failure_reason.contains("route[1] slot slot-1"),
         "the reason does not name where it failed: {}",
         result.failure_reason
     );
@@ -632,7 +633,7 @@ async fn a_failing_tree_aborts_with_its_failure_reason() {
     });
     assert_eq!(
         last_primitive,
-        Some(("peg-1".to_owned(), v1::NodeStatus::Failure))
+        Some(("slot-1".to_owned(), v1::NodeStatus::Failure))
     );
     let execution = client
         .get_execution(v1::GetExecutionRequest { execution_id: id })
