@@ -5,7 +5,7 @@
 //! | --- | --- | --- |
 //! | `/tree/transitions` | `cablebt.NodeTransition` | each node status change |
 //! | `/events` | `cablebt.ExecutionEvent` | every event of the log, as `cablebt::events::Event` serialises |
-//! | `/gelsight/image` | `foxglove.RawImage` | GelSight frames, `rgb8`, pixels base64 |
+//! | `/gelsight/image` | `foxglove.CompressedImage` | GelSight frames, PNG (lossless), base64 |
 //! | `/tactile/state` | `cablebt.TactileState` | the tactile state the tree reads, as `cablebt_hw::TactileState` serialises |
 //! | `/arm/tcp_pose` | `foxglove.PoseInFrame` | measured TCP pose in the robot base frame (`base`) |
 //! | `/gripper` | `cablebt.GripperState` | width, grip force, status |
@@ -96,17 +96,14 @@ impl Topic {
                 }),
             ),
             Topic::Image => (
-                "foxglove.RawImage",
+                "foxglove.CompressedImage",
                 json!({
-                    "title": "foxglove.RawImage",
+                    "title": "foxglove.CompressedImage",
                     "type": "object",
                     "properties": {
                         "timestamp": time,
                         "frame_id": {"type": "string"},
-                        "width": {"type": "integer", "minimum": 0},
-                        "height": {"type": "integer", "minimum": 0},
-                        "encoding": {"type": "string"},
-                        "step": {"type": "integer", "minimum": 0},
+                        "format": {"type": "string"},
                         "data": {"type": "string", "contentEncoding": "base64"}
                     }
                 }),
@@ -197,12 +194,30 @@ pub fn image(frame: &TactileFrame) -> Value {
     json!({
         "timestamp": stamp(frame.captured_at_s),
         "frame_id": "gelsight",
-        "width": frame.width,
-        "height": frame.height,
-        "encoding": "rgb8",
-        "step": frame.width * 3,
-        "data": base64(&frame.rgb),
+        "format": "png",
+        "data": base64(&png_of(frame)),
     })
+}
+
+/// `frame` as a lossless RGB8 PNG (a raw frame is 230 kB; the demo's run
+/// wrote 347 MB of them at 10 Hz), or no bytes if it cannot be encoded (a
+/// frame whose size disagrees with its pixels).
+fn png_of(frame: &TactileFrame) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, frame.width, frame.height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    let written = encoder
+        .write_header()
+        .and_then(|mut w| w.write_image_data(&frame.rgb).and_then(|()| w.finish()));
+    match written {
+        Ok(()) => out,
+        Err(e) => {
+            tracing::warn!("recording: a GelSight frame could not be encoded as PNG: {e}");
+            Vec::new()
+        }
+    }
 }
 
 /// The TCP pose as a `foxglove.PoseInFrame`.

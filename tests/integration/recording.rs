@@ -105,19 +105,48 @@ async fn an_execution_is_recorded_in_an_mcap_file_with_every_channel() {
         .find(|m| m.channel.topic == "/gelsight/image")
         .unwrap();
     let schema = image.channel.schema.as_ref().unwrap();
-    assert_eq!(schema.name, "foxglove.RawImage");
+    assert_eq!(schema.name, "foxglove.CompressedImage");
     assert_eq!(image.channel.message_encoding, "json");
     let json: serde_json::Value = serde_json::from_slice(&image.data).unwrap();
-    let (w, h) = (
-        json["width"].as_u64().unwrap(),
-        json["height"].as_u64().unwrap(),
-    );
-    assert_eq!(json["encoding"], "rgb8");
-    let data = json["data"].as_str().unwrap();
+    assert_eq!(json["format"], "png");
+    // A whole frame, losslessly: the PNG decodes to the sensor's 320 x 240 RGB.
+    let png_bytes = unbase64(json["data"].as_str().unwrap());
+    let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes.as_slice()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
     assert_eq!(
-        data.len() as u64,
-        (w * h * 3).div_ceil(3) * 4,
-        "a whole {w}x{h} frame, base64"
+        (info.width, info.height, info.color_type),
+        (320, 240, png::ColorType::Rgb)
+    );
+    assert_eq!(info.buffer_size(), 320 * 240 * 3);
+    println!(
+        "a GelSight frame: {} bytes of PNG for {} raw",
+        png_bytes.len(),
+        info.buffer_size()
     );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Standard base64 (RFC 4648, padded) back to bytes.
+fn unbase64(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    let mut out = Vec::with_capacity(text.len() / 4 * 3);
+    for chunk in text.as_bytes().chunks(4) {
+        let pad = chunk.iter().filter(|&&c| c == b'=').count();
+        let mut n: u32 = 0;
+        for &c in chunk {
+            n = (n << 6) | if c == b'=' { 0 } else { u32::from(value(c)) };
+        }
+        let bytes = n.to_be_bytes();
+        out.extend_from_slice(&bytes[1..4 - pad]);
+    }
+    out
 }
