@@ -9,21 +9,7 @@ use cablebt_proto::v1;
 use cablebt_proto::v1::scene_parser_client::SceneParserClient;
 use tonic::Code;
 
-use crate::harness::{TestServer, example_task, start_request_for};
-
-/// `example_task` with `n` fixtures in its route (past the route limit).
-fn long_task(n: usize) -> v1::Task {
-    let mut task = example_task();
-    let template = task.route[1].clone();
-    task.route = (0..n)
-        .map(|i| {
-            let mut f = template.clone();
-            f.id = format!("f-{i}");
-            f
-        })
-        .collect();
-    task
-}
+use crate::harness::{TestServer, long_task, start_request_for};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn start_execution_refuses_a_5000_fixture_route_at_once_naming_the_route() {

@@ -285,6 +285,25 @@ pub fn final_result(events: &[v1::ExecutionEvent]) -> v1::ExecutionResult {
 /// A StartExecution request for `task`, the other fields at their defaults
 /// (so the request keeps compiling as optional fields are added).
 #[allow(clippy::needless_update)]
+/// A route of `n` fixtures, each a valid-looking peg at its own place (so a
+/// validator without the length limit would check every pair).
+pub fn long_task(n: usize) -> v1::Task {
+    let mut task = example_task();
+    let peg = task.route[2].clone();
+    task.route = (0..n)
+        .map(|i| {
+            let mut f = peg.clone();
+            f.id = format!("peg-{i}");
+            if let Some(p) = f.pose.as_mut() {
+                p.x = 0.01 * (i % 60) as f64;
+                p.y = 0.01 * (i / 60) as f64;
+            }
+            f
+        })
+        .collect();
+    task
+}
+
 pub fn start_request_for(task: v1::Task) -> v1::StartExecutionRequest {
     v1::StartExecutionRequest {
         task: Some(task),

@@ -8,26 +8,7 @@ use cablebt_proto::v1;
 use tonic::Code;
 use tonic_types::StatusExt;
 
-use crate::harness::{TestServer, example_task};
-
-/// A route of `n` fixtures, each a valid-looking peg at its own place (so a
-/// validator without the length limit would check every pair).
-fn long_task(n: usize) -> v1::Task {
-    let mut task = example_task();
-    let peg = task.route[2].clone();
-    task.route = (0..n)
-        .map(|i| {
-            let mut f = peg.clone();
-            f.id = format!("peg-{i}");
-            if let Some(p) = f.pose.as_mut() {
-                p.x = 0.01 * (i % 60) as f64;
-                p.y = 0.01 * (i / 60) as f64;
-            }
-            f
-        })
-        .collect();
-    task
-}
+use crate::harness::{TestServer, example_task, long_task};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_5000_fixture_route_is_refused_at_once_naming_the_route() {

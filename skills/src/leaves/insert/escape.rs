@@ -16,7 +16,7 @@
 use cablebt_core::{Pose2D, spec};
 use nalgebra::{Isometry3, Translation3, Vector2, Vector3};
 
-use super::{COLOUR_TOLERANCE, Coloured, housing_shift, near_colour};
+use super::{COLOUR_TOLERANCE, Coloured, capture_in_board, housing_shift, near_colour};
 use crate::error::LeafError;
 use crate::leaves::{Leaf, LeafCtx};
 use crate::library::{NodeLibrary, NodeSpec};
@@ -105,13 +105,7 @@ impl Leaf for PlanEscape {
         let reach: f64 = ctx.input("reach_m")?;
         let min_points: i64 = ctx.input("min_points")?;
         let tcp = ctx.tcp_in_board()?;
-        let cloud = ctx.rig.camera.capture()?;
-        let mut pts: Vec<Coloured> = cloud
-            .points_in_camera_m
-            .iter()
-            .zip(cloud.colours.iter())
-            .map(|(p, c)| (cloud.board_from_camera * p.cast::<f64>(), *c))
-            .collect();
+        let mut pts = capture_in_board(ctx)?;
         // Registered on the housing when it is in view (the calibration error
         // is a few mm; the cable's direction hardly needs it).
         let shift = housing_shift(&pts, &socket).map_or(Vector3::zeros(), |(s, _)| s);

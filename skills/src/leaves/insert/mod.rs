@@ -81,6 +81,18 @@ pub struct SeenPlug {
     pub shift: (Vector2<f64>, usize),
 }
 
+/// A cloud from the overhead camera, its points in B by the camera's
+/// calibrated mount (not yet registered on a fixture), with their colours.
+pub(crate) fn capture_in_board(ctx: &mut LeafCtx<'_>) -> Result<Vec<Coloured>, LeafError> {
+    let cloud = ctx.rig.camera.capture()?;
+    Ok(cloud
+        .points_in_camera_m
+        .iter()
+        .zip(cloud.colours.iter())
+        .map(|(p, c)| (cloud.board_from_camera * p.cast::<f64>(), *c))
+        .collect())
+}
+
 /// The shift that moves the cloud's socket housing onto `socket` (the task's
 /// pose; the housing's top face is where the task says the socket is, so the
 /// camera's calibration error cancels), and the housing's points.
@@ -209,13 +221,7 @@ impl Leaf for LocatePlug {
         let pitch: f64 = ctx.input("grasp_pitch_rad")?;
         let depth: f64 = ctx.input("grasp_depth_m")?;
         let above_z: f64 = ctx.input("approach_height_m")?;
-        let cloud = ctx.rig.camera.capture()?;
-        let pts: Vec<Coloured> = cloud
-            .points_in_camera_m
-            .iter()
-            .zip(cloud.colours.iter())
-            .map(|(p, c)| (cloud.board_from_camera * p.cast::<f64>(), *c))
-            .collect();
+        let pts = capture_in_board(ctx)?;
         let seen = match find_plug(&pts, &socket) {
             Ok(s) => s,
             Err(why) => {

@@ -68,18 +68,28 @@ fn slot_seated(
         }
         st
     });
+    let (mut tree, def) = shipped_slot(&mock, &start, extra);
+    let (status, _) = run(&mock, &mut tree, DT, 120.0);
+    (mock, tree, def, status)
+}
+
+/// The shipped slot at (0.30, 0.20) along B's x, the previous fixture at
+/// (0.15, 0.20), the next at (0.45, 0.20), starting from `start`.
+fn shipped_slot(
+    mock: &MockRig,
+    start: &nalgebra::Isometry3<f64>,
+    extra: &[(&str, &str)],
+) -> (Tree, TreeDef) {
+    let start = pose_literal(start);
     let mut ports = vec![
         ("fixture", "0.30;0.20;0"),
         ("prev_fixture", "0.15;0.20;0"),
         ("next_fixture", "0.45;0.20;0"),
         ("end_pose", "{end}"),
+        ("start_pose", start.as_str()),
     ];
-    let start = pose_literal(&start);
-    ports.push(("start_pose", start.as_str()));
     ports.extend_from_slice(extra);
-    let (mut tree, def) = shipped(&mock, "slot", &ports);
-    let (status, _) = run(&mock, &mut tree, DT, 120.0);
-    (mock, tree, def, status)
+    shipped(mock, "slot", &ports)
 }
 
 /// Where the descent ends: 2 cm past the slot's far end on its axis.
@@ -318,18 +328,7 @@ fn slot_redoes_an_unseated_cable_once_then_hands_off() {
         }
         st
     });
-    let start = pose_literal(&start);
-    let (mut tree, def) = shipped(
-        &mock,
-        "slot",
-        &[
-            ("fixture", "0.30;0.20;0"),
-            ("prev_fixture", "0.15;0.20;0"),
-            ("next_fixture", "0.45;0.20;0"),
-            ("start_pose", start.as_str()),
-            ("end_pose", "{end}"),
-        ],
-    );
+    let (mut tree, def) = shipped_slot(&mock, &start, &[]);
     let (status, _) = run(&mock, &mut tree, DT, 200.0);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
     let trace = tree.drain_trace();
@@ -362,18 +361,7 @@ fn slot_retensions_a_slack_cable_before_descending() {
     let felt = std::sync::Arc::new(Mutex::new(Vec::<(f64, f64)>::new()));
     let log = felt.clone();
     cable.script(&mock, move |t, _, _, st| log.lock().push((t, st.shear_n.x)));
-    let start = pose_literal(&start);
-    let (mut tree, def) = shipped(
-        &mock,
-        "slot",
-        &[
-            ("fixture", "0.30;0.20;0"),
-            ("prev_fixture", "0.15;0.20;0"),
-            ("next_fixture", "0.45;0.20;0"),
-            ("start_pose", start.as_str()),
-            ("end_pose", "{end}"),
-        ],
-    );
+    let (mut tree, def) = shipped_slot(&mock, &start, &[]);
     let (status, _) = run(&mock, &mut tree, DT, 60.0);
     assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
     let trace = tree.drain_trace();
