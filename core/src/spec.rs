@@ -429,6 +429,22 @@ pub mod sim_model {
     /// Radial stiffness of the cable pinched between flat fingers, N/m (choice:
     /// 40 N squeezes it by 0.2 mm).
     pub const CABLE_PINCH_STIFFNESS_N_PER_M: f64 = 2.0e5;
+    /// The finger pads' compliance in series with the pinched part: the
+    /// GelSight's elastomer on one finger and the other finger's elastomer pad
+    /// together yield `delta = (F / k)^(1 / GEL_PAD_EXPONENT)` under a grip
+    /// force `F` (choice: silicone a few millimetres thick, Shore 00, stiffens
+    /// as the part sinks in, roughly as a Hertzian contact, exponent 1.5; 20 N
+    /// sinks a part 1.0 mm into the pads, 1 N 0.14 mm, 0.3 N 0.06 mm, so the
+    /// grip force falls off over a fraction of a millimetre as the fingers
+    /// open, as the paper's "open slowly until the grip force falls below a
+    /// threshold" needs). In N / m^1.5.
+    pub const GEL_PAD_STIFFNESS: f64 = 20.0 / 3.1622776601683794e-5;
+    /// The exponent of the pads' force-indentation law (see
+    /// [`GEL_PAD_STIFFNESS`]).
+    pub const GEL_PAD_EXPONENT: f64 = 1.5;
+    /// How fast the pads' dent recovers when a squeezed part slips out, m/s
+    /// (choice: silicone's viscoelastic recovery, a 1 mm dent in 50 ms).
+    pub const GEL_PAD_RECOVERY_M_PER_S: f64 = 0.02;
     /// Bending stiffness of the joint between the cable and the plug's
     /// overmould (strain relief), N m/rad, about each axis; twist likewise.
     pub const PLUG_JOINT_STIFFNESS_NM_PER_RAD: f64 = 0.02;

@@ -146,8 +146,13 @@ fn grasp_through_the_rig_pinches_the_cable_and_lifts_it() {
         "read-back force {}",
         state.force_n
     );
+    // The jaws close past the cable's diameter by how far 15 N (within the
+    // trial's 5 % force error) sinks it into the pads.
+    let sunk = |f: f64| spec::cable::DIAMETER_M - cablebt_sim::physics::gripper::indentation_m(f);
     assert!(
-        state.width_m < spec::cable::DIAMETER_M && state.width_m > 0.9 * spec::cable::DIAMETER_M
+        state.width_m > sunk(15.0 * 1.05) - 1e-6 && state.width_m < sunk(15.0 * 0.95) + 1e-6,
+        "held at width {} m",
+        state.width_m
     );
     let snap = cell.snapshot();
     let arc = snap

@@ -87,7 +87,7 @@ impl World {
             return;
         }
         let between = if self.gripper.pinching() {
-            self.plug_between_fingers(tcp, self.gripper.width_m)
+            self.plug_between_fingers(tcp, self.gripper.pad_gap_m())
         } else {
             None
         };

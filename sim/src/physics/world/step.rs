@@ -98,7 +98,7 @@ impl World {
 
         // 1. Devices.
         let tcp0 = self.arm.physical_tcp_in_board();
-        let width0 = self.gripper.width_m;
+        let width0 = self.gripper.pad_gap_m();
         let part = match (
             self.part_between_fingers(&tcp0, width0),
             self.plug_between_fingers(&tcp0, width0),
@@ -109,7 +109,7 @@ impl World {
         self.arm.step(dt, self.tcp_wrench_in_board);
         self.gripper.step(dt, part);
         let tcp1 = self.arm.physical_tcp_in_board();
-        let width1 = self.gripper.width_m;
+        let width1 = self.gripper.pad_gap_m();
         let fingers1 = finger_poses(&tcp1, width1);
 
         // 2. Wake near the fingers and the plug, and what a holder took.
