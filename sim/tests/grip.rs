@@ -333,7 +333,13 @@ fn lift_next_to_clamp(gap_m: f64, yaw_rad: f64, speed: f64) -> Lift {
         }
         world.arm.stream(tcp);
         world.step();
-        peak_n = peak_n.max(world.tcp_wrench_in_board.force_n.norm());
+        // While the fingers pinch it: once the cable has slipped out past
+        // the tips, the grasp goes on closing on nothing and squeezes what is
+        // left at the tips (up to 22 N on the arm in the first case, as the
+        // jaws meet), which is not the slip this test is about.
+        if world.grip.active {
+            peak_n = peak_n.max(world.tcp_wrench_in_board.force_n.norm());
+        }
         if world.arm.mode == ArmMode::ProtectiveStop {
             stopped = Some((step, world.arm.stop_reason.clone()));
             break;
@@ -393,5 +399,123 @@ fn a_cable_lifted_next_to_the_clamp_slips_in_the_fingers() {
             "the cable moved only {} mm relative to the fingers",
             lift.moved_m * 1e3
         );
+    }
+}
+
+/// A cable lying on the board, grasped at 5 N, loosened by opening the jaws
+/// until the pads squeeze it lightly, then the fingers slide 30 mm along it
+/// (away from the clamp and toward it): the drag the arm feels is the light
+/// grip's kinetic friction, `mu_k 2 F`, the pad keeps feeling the cable, and
+/// the cable stays on the board between the pads (the friction of a light
+/// grip once overshot every substep and pumped the cable up the pads, 11 mm
+/// over a 30 mm slide).
+#[test]
+fn a_light_grip_slides_along_the_cable_with_its_friction() {
+    for (light_n, speed) in [(0.3, 0.006), (0.3, -0.006), (2.0, 0.006), (1.0, 0.02)] {
+        let slide = light_slide(light_n, speed);
+        let mu_k = slide.mu_s * spec::sim_model::KINETIC_OVER_STATIC_FRICTION;
+        let expected_n = mu_k * 2.0 * slide.grip_n;
+        println!(
+            "light grip {:.2} N at {:.0} mm/s: drag median {:.3} N (mu_k 2 F = {expected_n:.3} N), \
+             peak {:.3} N, pad normal median {:.3} N, pinched nodes at most {:.2} mm above the board",
+            slide.grip_n,
+            speed * 1e3,
+            slide.drag_median_n,
+            slide.peak_n,
+            slide.pad_median_n,
+            slide.highest_m * 1e3
+        );
+        assert!((slide.grip_n - light_n).abs() < 0.05 * light_n + 0.02);
+        assert!(
+            (slide.drag_median_n - expected_n).abs() < 0.1 * expected_n,
+            "drag {} N against mu_k 2 F = {expected_n} N",
+            slide.drag_median_n
+        );
+        assert!(
+            slide.peak_n < 1.3 * expected_n + 0.1,
+            "peak {} N",
+            slide.peak_n
+        );
+        assert!(
+            slide.pad_median_n > 0.5 * slide.grip_n,
+            "the pad lost the cable"
+        );
+        assert!(
+            slide.highest_m < 0.0005,
+            "the cable rose {} m",
+            slide.highest_m
+        );
+    }
+}
+
+struct LightSlide {
+    grip_n: f64,
+    mu_s: f64,
+    drag_median_n: f64,
+    peak_n: f64,
+    pad_median_n: f64,
+    /// Highest a pinched node rose above its resting height, m.
+    highest_m: f64,
+}
+
+fn light_slide(light_n: f64, speed: f64) -> LightSlide {
+    let r = 0.5 * spec::cable::DIAMETER_M;
+    let nodes = straight_nodes(Point3::new(0.10, 0.20, r), Vector3::x(), 40);
+    let mut setup = WorldSetup::bare(nodes);
+    setup.clamped = true;
+    setup.tcp_in_board = tcp_down_at(Vector3::new(0.22, 0.20, 0.0005));
+    setup.gripper_width_m = 0.012;
+    let mut world = World::new(setup);
+    for _ in 0..100 {
+        world.step();
+    }
+    grasp(&mut world, 5.0);
+    let (op, done) = cablebt_hw::Operation::new();
+    let jaw = spec::cable::DIAMETER_M - cablebt_sim::physics::gripper::indentation_m(light_n);
+    world.gripper.start_move(jaw, 0.005, done);
+    for _ in 0..500 {
+        world.step();
+    }
+    assert!(op.poll().is_done());
+    let grip_n = world.gripper.actual_force_n();
+    let mut tcp = world.arm.physical_tcp_in_board();
+    let (mut peak_n, mut highest_m) = (0.0_f64, 0.0_f64);
+    let (mut drag, mut pad_n) = (Vec::new(), Vec::new());
+    let steps = (0.030 / speed.abs() / world.config.dt_s) as usize;
+    for step in 0..steps {
+        tcp.translation.vector.x += speed * world.config.dt_s;
+        world.arm.stream(tcp);
+        world.step();
+        assert!(
+            world.arm.mode != ArmMode::ProtectiveStop,
+            "protective stop at step {step}: {:?}",
+            world.arm.stop_reason
+        );
+        for &k in &world.grip.members {
+            highest_m = highest_m.max(world.cable.x[k].z - r);
+        }
+        if step > steps / 4 {
+            let f = world.tcp_wrench_in_board.force_n;
+            peak_n = peak_n.max(f.norm());
+            drag.push(f.x.abs());
+            pad_n.push(
+                world
+                    .pad_contact()
+                    .points
+                    .iter()
+                    .map(|p| p.normal_force_n)
+                    .sum::<f64>(),
+            );
+        }
+    }
+    drag.sort_by(f64::total_cmp);
+    pad_n.sort_by(f64::total_cmp);
+    LightSlide {
+        grip_n,
+        mu_s: world.friction.finger,
+        drag_median_n: drag[drag.len() / 2],
+        peak_n,
+        pad_median_n: pad_n[pad_n.len() / 2],
+        highest_m,
     }
 }

@@ -123,17 +123,40 @@ impl World {
 
     /// Kinetic friction on sliding pinched nodes, per node and pad: a force
     /// `mu_k * 2 F / n` on each (its share `F / n` of the grip force on each of
-    /// the two pads), against that node's own slide, applied before the
-    /// constraints like any force.
-    pub(super) fn grip_kinetic_friction(&mut self, h: f64) {
+    /// the two pads), against that node's own slide relative to the pads,
+    /// applied to the positions the constraints and contacts left. As position
+    /// based friction does, it takes away at most the slide the node has
+    /// made this substep: friction stops a slide, it never reverses it (a
+    /// light grip's friction on a node weighing a fraction of a gram would
+    /// otherwise overshoot every substep, and the board, stopping the
+    /// downward overshoots only, would pump the cable up between the pads).
+    pub(super) fn grip_kinetic_friction(
+        &mut self,
+        h: f64,
+        tcp: &Isometry3<f64>,
+        pad_motion: &Isometry3<f64>,
+    ) {
         let count = self.grip.members.len();
         if count == 0 {
             return;
         }
+        let normal = tcp.rotation * Vector3::y();
         let mu_k = self.friction.finger * self.friction.kinetic_ratio;
         let per_node = mu_k * 2.0 * self.gripper.actual_force_n() / count as f64;
         for &k in &self.grip.members {
-            let impulse = -self.grip.slide_dir[k] * (per_node * h * h);
+            let carried = (pad_motion * Point3::from(self.cable.x_prev[k])).coords;
+            let d = self.cable.x[k] - carried;
+            let d = d - normal * d.dot(&normal);
+            self.grip.drive_m[k] = d;
+            let w = self.cable.base_inv_mass(k);
+            let full = per_node * h * h * w;
+            let dir = d.try_normalize(1e-12).unwrap_or(self.grip.slide_dir[k]);
+            let shift = full.min(d.norm());
+            let impulse = if w > 0.0 {
+                -dir * (shift / w)
+            } else {
+                -dir * (per_node * h * h)
+            };
             self.cable.apply(k, &impulse);
             // The fingers feel the opposite of the friction on the cable.
             self.grip.accum[k] -= impulse / (h * h);
@@ -241,11 +264,16 @@ impl World {
             for &k in &self.grip.members {
                 let carried = (pad_motion * Point3::from(self.cable.x_prev[k])).coords;
                 let u = in_plane((self.cable.x[k] - carried) / h);
-                power += u.dot(&self.grip.slide_dir[k]);
-                let speed = u.norm();
-                slip += speed * h / count as f64;
+                slip += u.norm() * h / count as f64;
+                // The grip goes on sliding while something drives the nodes
+                // along their slides, even where the friction stopped them
+                // this substep (position based friction holds them then, as
+                // a static grip would); it sticks once nothing does.
+                let drive = in_plane(self.grip.drive_m[k] / h);
+                power += drive.dot(&self.grip.slide_dir[k]);
+                let speed = drive.norm();
                 if speed > 1e-9 {
-                    self.grip.slide_dir[k] = u / speed;
+                    self.grip.slide_dir[k] = drive / speed;
                 }
             }
             self.grip.slip_m += slip;

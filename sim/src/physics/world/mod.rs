@@ -216,6 +216,9 @@ pub struct Grip {
     /// Per node: the push of static shapes on a held (sticking) node this
     /// substep, N (a penalty on the penetration the fingers drive it into).
     penalty: Vec<Vector3<f64>>,
+    /// Per node: its slide relative to the pads this substep before the
+    /// kinetic friction took its share, m (in the pad plane).
+    drive_m: Vec<Vector3<f64>>,
     /// Slip of the cable through the fingers over the trial, m (mean over the
     /// pinched nodes, along the pad plane).
     pub slip_m: f64,
@@ -421,6 +424,7 @@ impl World {
                 node_force_n: vec![Vector3::zeros(); n],
                 accum: vec![Vector3::zeros(); n],
                 penalty: vec![Vector3::zeros(); n],
+                drive_m: vec![Vector3::zeros(); n],
                 ..Grip::default()
             },
             plug_grip: PlugGrip::default(),

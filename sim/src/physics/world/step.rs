@@ -262,9 +262,6 @@ impl World {
                 }
             }
 
-            if self.grip.active && self.grip.sliding {
-                self.grip_kinetic_friction(h);
-            }
             self.cable.solve_bend_twist(h);
             self.cable.solve_shear();
             self.cable.solve_stretch(h);
@@ -277,6 +274,9 @@ impl World {
                 squeeze_budget,
             );
             self.cable_contacts.solve(&mut self.cable);
+            if self.grip.active && self.grip.sliding {
+                self.grip_kinetic_friction(h, &tcp_b, &pad_motion);
+            }
             self.cable.update_velocities(h);
             if self.grip.active {
                 self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion, &contacts);
