@@ -1,7 +1,9 @@
 //! The six standard boards rendered by the simulator with varied seeds:
 //! types, order and wraps exact, position under 3 mm and yaw under 3
-//! degrees for every fixture. Over 60 scenes (`sweep`, seeds 1-10) the
-//! worst yaw errors are START 1.2, SLOT 1.0 and CONNECTOR 2.6 degrees.
+//! degrees for every fixture. Over 120 scenes (`sweep` with
+//! `CABLEBT_SWEEP_SEEDS=20`) all parse, the worst position error is 1.57 mm
+//! and the worst yaw errors are START 1.2, SLOT 2.0 and CONNECTOR 2.6
+//! degrees.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers outside #[test] fns
 
@@ -52,7 +54,10 @@ fn board5() {
 
 #[test]
 fn board6() {
-    check_board(6, &[11, 12]);
+    // Seed 18: the cable's first loop lies against its last stretch to the
+    // CONNECTOR (the skeleton forks there), and the cap of the pivot hides
+    // the wrap.
+    check_board(6, &[11, 12, 18]);
 }
 
 /// Many seeds a board, for the figures in the report:

@@ -3,7 +3,7 @@
 //! CONNECTOR from the cable's heading through them, and each pivot's wrap
 //! direction from which side of the cable the peg lies on.
 
-use nalgebra::{Point2, Point3, Vector2};
+use nalgebra::{Point2, Point3, Vector2, Vector3};
 
 use cablebt_core::spec;
 use cablebt_core::{Fixture, FixtureType, Pose2D, WrapDirection};
@@ -59,13 +59,31 @@ fn chain_pieces(
                 centre.y
             ))
         })?;
+    // Pieces the chain has entered, voxels it has gone through, and the
+    // voxels of strands left at junctions (where the cable touches itself)
+    // that it may come back to.
     let mut used = vec![false; sk.pieces.len()];
+    let mut covered = vec![false; sk.voxels_m.len()];
+    let mut left: Vec<usize> = Vec::new();
     let mut chain: Vec<Point3<f64>> = Vec::new();
     let mut root = root;
+    let mut heading: Option<Vector3<f64>> = None;
     loop {
         let piece = sk.piece_of[root];
         used[piece] = true;
-        chain.extend(sk.reeb_chain(root, params.reeb_level_m));
+        let allowed: Vec<bool> = covered.iter().map(|c| !c).collect();
+        let walk = sk.reeb_walk(
+            root,
+            params.reeb_level_m,
+            Some(&allowed),
+            heading,
+            JUNCTION_BRANCH_LEVELS,
+        );
+        for &v in &walk.covered {
+            covered[v] = true;
+        }
+        left.extend(walk.branches_left);
+        chain.extend(walk.chain);
         let end = chain[chain.len() - 1];
         let back = chain
             .iter()
@@ -73,20 +91,34 @@ fn chain_pieces(
             .find(|p| (*p - end).norm() > 0.012)
             .copied()
             .unwrap_or(chain[0]);
-        let heading = (end - back).try_normalize(1e-9);
-        let mut best: Option<(f64, usize)> = None;
+        heading = (end - back).try_normalize(1e-9);
+        // Where the chain may go on: a piece not entered yet, or the rest of
+        // a strand left at a junction.
+        let mut open = vec![false; sk.voxels_m.len()];
         for (k, p) in sk.pieces.iter().enumerate() {
-            if used[k] || p.len() < 2 {
+            if !used[k] && p.len() >= 2 {
+                p.iter().for_each(|&i| open[i] = true);
+            }
+        }
+        let mut stack: Vec<usize> = left.iter().copied().filter(|&i| !covered[i]).collect();
+        while let Some(i) = stack.pop() {
+            if open[i] || covered[i] {
                 continue;
             }
-            for &i in p {
-                let v = sk.voxels_m[i] - end;
-                let d = v.norm();
-                // Onward, not back along where the cable came from.
-                let onward = heading.is_none_or(|h| d < 0.01 || h.dot(&v) > -0.35 * d);
-                if onward && d <= params.max_gap_m && best.is_none_or(|b| d < b.0) {
-                    best = Some((d, i));
-                }
+            open[i] = true;
+            stack.extend(sk.neighbours[i].iter().copied());
+        }
+        let mut best: Option<(f64, usize)> = None;
+        for (i, v) in sk.voxels_m.iter().enumerate() {
+            if !open[i] {
+                continue;
+            }
+            let v = v - end;
+            let d = v.norm();
+            // Onward, not back along where the cable came from.
+            let onward = heading.is_none_or(|h| d < 0.01 || h.dot(&v) > -0.35 * d);
+            if onward && d <= params.max_gap_m && best.is_none_or(|b| d < b.0) {
+                best = Some((d, i));
             }
         }
         match best {
@@ -103,6 +135,11 @@ fn chain_pieces(
         .sum();
     Ok((chain, unreached))
 }
+
+/// A fork of the skeleton whose branches are each at least this many Reeb
+/// levels long is a junction, where the cable touches or crosses itself;
+/// shorter branches are spurs of noise.
+const JUNCTION_BRANCH_LEVELS: usize = 3;
 
 /// Points along `chain` every `spacing_m` (straight across gaps).
 fn resample(chain: &[Point3<f64>], spacing_m: f64) -> Vec<Point3<f64>> {
