@@ -44,7 +44,9 @@ fn board3() {
 
 #[test]
 fn board4() {
-    check_board(4, &[7, 8]);
+    // Seed 25: a piece of the CONNECTOR's housing is cut off from the rest
+    // in the cloud (a second green cluster on its top face).
+    check_board(4, &[7, 8, 25]);
 }
 
 #[test]
