@@ -81,6 +81,8 @@
       <input_port name="force_n" type="double" default="0.3">Tactile grip force to fall below, N.</input_port>
       <input_port name="speed_m_per_s" type="double" default="0.005">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
       <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
+      <input_port name="step_m" type="double" default="0">Opening a step, m (0: open continuously).</input_port>
+      <input_port name="settle_s" type="double" default="0.1">Wait after each step for the tactile reading, s.</input_port>
     </Action>
     <Action ID="PlanPivot">
       <MetadataFields><Metadata description="Plans the pivot primitive: down at the hand-off, beside the peg on the cable&apos;s side, and the wrap about the peg."/></MetadataFields>

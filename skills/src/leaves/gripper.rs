@@ -118,56 +118,132 @@ macro_rules! gripper_operation_leaf {
 gripper_operation_leaf!(CloseUntilGripForce);
 
 /// Opens slowly until the grip force GelSight measures falls below `force_n`,
-/// then stops the fingers (the cable stays loosely between them).
+/// then stops the fingers (the cable stays lightly between them).
+///
+/// With `step_m` > 0 (the default) the fingers open in steps of `step_m`,
+/// each followed by `settle_s` for the tactile reading to catch up (its 75 ms
+/// latency would otherwise carry a continuous opening well past the light
+/// contact: the pads' grip falls from a few newtons to nothing over a few
+/// tenths of a millimetre); with `step_m` = 0 they open continuously at the
+/// speed and stop once the reading falls below the threshold.
 #[derive(Default)]
 pub struct OpenUntilGripForce {
     op: Option<Operation>,
     start_width_m: Option<f64>,
+    /// Time waited since the last step ended, s (stepping only).
+    settled_s: Option<f64>,
 }
 
 impl OpenUntilGripForce {
+    fn done(&mut self, ctx: &mut LeafCtx<'_>, detail: String) -> Result<NodeStatus, LeafError> {
+        self.op = None;
+        self.start_width_m = None;
+        self.settled_s = None;
+        ctx.set_detail(detail);
+        Ok(NodeStatus::Success)
+    }
+
     fn step(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
         let threshold: f64 = ctx.input("force_n")?;
+        let step_m: f64 = ctx.input("step_m")?;
+        let max_width = ctx
+            .input::<f64>("max_width_m")?
+            .min(gripper_spec::MAX_WIDTH_M);
         let touch = ctx.tactile()?;
+        let opened = ctx.rig.gripper.state()?.width_m;
+        if step_m > 0.0 {
+            return self.step_wise(
+                ctx,
+                threshold,
+                step_m,
+                max_width,
+                opened,
+                touch.normal_force_n,
+            );
+        }
         // Always let go of the grasp first: a force reading already below the
         // threshold must not leave the gripper squeezing.
         let Some(op) = &self.op else {
-            let width: f64 = ctx.input("max_width_m")?;
-            self.start_width_m = Some(ctx.rig.gripper.state()?.width_m);
-            self.op = Some(
-                ctx.rig
-                    .gripper
-                    .release(width.min(gripper_spec::MAX_WIDTH_M), speed(ctx)?)?,
-            );
+            self.start_width_m = Some(opened);
+            self.op = Some(ctx.rig.gripper.release(max_width, speed(ctx)?)?);
             return Ok(NodeStatus::Running);
         };
-        let opened = ctx.rig.gripper.state()?.width_m;
         let started = self.start_width_m.unwrap_or(opened);
         if touch.normal_force_n < threshold && opened > started + MIN_OPENING_M {
-            self.op = None;
-            self.start_width_m = None;
             ctx.rig.gripper.stop()?;
-            ctx.set_detail(format!(
-                "grip force {:.2} N < {threshold} N at {:.2} mm",
-                touch.normal_force_n,
-                opened * 1e3
-            ));
-            return Ok(NodeStatus::Success);
+            return self.done(
+                ctx,
+                format!(
+                    "grip force {:.2} N < {threshold} N at {:.2} mm",
+                    touch.normal_force_n,
+                    opened * 1e3
+                ),
+            );
         }
         match finished(op)? {
             None => Ok(NodeStatus::Running),
-            Some(_) => {
-                // Open to the widest allowed: loose enough whatever the reading.
-                self.op = None;
-                self.start_width_m = None;
-                ctx.set_detail(format!(
+            // Open to the widest allowed: loose enough whatever the reading.
+            Some(_) => self.done(
+                ctx,
+                format!(
                     "opened to {:.2} mm (grip force {:.2} N)",
                     opened * 1e3,
                     touch.normal_force_n
-                ));
-                Ok(NodeStatus::Success)
-            }
+                ),
+            ),
         }
+    }
+
+    fn step_wise(
+        &mut self,
+        ctx: &mut LeafCtx<'_>,
+        threshold: f64,
+        step_m: f64,
+        max_width: f64,
+        opened: f64,
+        force_n: f64,
+    ) -> Result<NodeStatus, LeafError> {
+        if let Some(op) = &self.op {
+            if finished(op)?.is_none() {
+                return Ok(NodeStatus::Running);
+            }
+            self.op = None;
+            self.settled_s = Some(0.0);
+            return Ok(NodeStatus::Running);
+        }
+        match self.settled_s {
+            Some(waited) => {
+                let settle: f64 = ctx.input("settle_s")?;
+                if waited < settle {
+                    self.settled_s = Some(waited + ctx.dt_s.max(0.0));
+                    return Ok(NodeStatus::Running);
+                }
+                if force_n < threshold {
+                    return self.done(
+                        ctx,
+                        format!(
+                            "grip force {force_n:.2} N < {threshold} N at {:.2} mm",
+                            opened * 1e3
+                        ),
+                    );
+                }
+                if opened >= max_width - 1e-9 {
+                    return self.done(
+                        ctx,
+                        format!(
+                            "opened to {:.2} mm (grip force {force_n:.2} N)",
+                            opened * 1e3
+                        ),
+                    );
+                }
+            }
+            None => self.start_width_m = Some(opened),
+        }
+        // One more step: a position move, so the grasp's force control lets go.
+        self.settled_s = None;
+        let target = (opened + step_m).min(max_width);
+        self.op = Some(ctx.rig.gripper.move_to(target, speed(ctx)?)?);
+        Ok(NodeStatus::Running)
     }
 }
 
@@ -263,6 +339,8 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::input("force_n", Float, Some("0.3"), "Tactile grip force to fall below, N."),
             speed("0.005"),
             PortSpec::input("max_width_m", Float, Some("0.03"), "Width at which to give up opening, m."),
+            PortSpec::input("step_m", Float, Some("0"), "Opening a step, m (0: open continuously)."),
+            PortSpec::input("settle_s", Float, Some("0.1"), "Wait after each step for the tactile reading, s."),
         ],
         || Box::new(OpenUntilGripForce::default())));
     lib.add(NodeSpec::leaf(

@@ -410,6 +410,60 @@ fn open_until_grip_force_releases_until_the_grip_is_light() {
     );
 }
 
+/// Stepping: the fingers open `step_m` at a time and wait `settle_s` for the
+/// (late) tactile reading after each step, stopping at the first step whose
+/// settled reading is below the threshold, so a grip that fades over a few
+/// tenths of a millimetre ends light rather than open.
+#[test]
+fn open_until_grip_force_in_steps_waits_for_the_reading_after_each_step() {
+    let mock = MockRig::new();
+    mock.gripper.set_part(Some(0.004));
+    let rig = mock.rig();
+    let _ = rig.gripper.grasp(20.0, 0.1).unwrap();
+    cablebt_hw::Clock::advance_to(&*mock.clock, 2.0).unwrap();
+    mock.gripper.take_commands();
+    // The grip fades linearly from the part's width to 0.5 mm beyond it.
+    mock.touch.script_fn(|_, _, g| {
+        let f = if g.status == cablebt_hw::GripperStatus::Holding {
+            20.0
+        } else {
+            ((0.0045 - g.width_m) / 0.0005).clamp(0.0, 1.0)
+        };
+        TactileState {
+            contact: f > 0.0,
+            normal_force_n: f,
+            ..Default::default()
+        }
+    });
+    let mut tree = leaf_tree(
+        &mock,
+        r#"<OpenUntilGripForce force_n="0.3" step_m="0.0001" settle_s="0.1" speed_m_per_s="0.01"/>"#,
+    );
+    assert_eq!(run(&mock, &mut tree, 0.004, 5.0).0, NodeStatus::Success);
+    let cmds = mock.gripper.commands();
+    let widths: Vec<f64> = cmds
+        .iter()
+        .map(|c| match c.command {
+            GripperCommand::MoveTo { width_m, .. } => width_m,
+            ref other => panic!("not a step: {other:?}"),
+        })
+        .collect();
+    // 4.1, 4.2, ... mm: the reading falls below 0.3 N past 4.35 mm.
+    assert_eq!(widths.len(), 4, "{widths:?}");
+    for (i, w) in widths.iter().enumerate() {
+        assert!(
+            (w - (0.004 + 0.0001 * (i + 1) as f64)).abs() < 1e-9,
+            "{widths:?}"
+        );
+    }
+    for pair in cmds.windows(2) {
+        assert!(
+            pair[1].t_s - pair[0].t_s >= 0.1,
+            "a step came before the reading settled"
+        );
+    }
+}
+
 #[test]
 fn sample_near_point_starts_at_the_centre_then_draws_seeded_points_in_the_disc() {
     let draw = |seed: &str| -> Vec<Vector2<f64>> {
