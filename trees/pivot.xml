@@ -83,6 +83,7 @@
       <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
       <input_port name="step_m" type="double" default="0">Opening a step, m (0: open continuously).</input_port>
       <input_port name="settle_s" type="double" default="0.1">Wait after each step for the tactile reading, s.</input_port>
+      <input_port name="beyond_m" type="double" default="0">Further opening once the grip is let go, m (a loose cage round the cable).</input_port>
     </Action>
     <Action ID="PlanPivot">
       <MetadataFields><Metadata description="Plans the pivot primitive: down at the hand-off, beside the peg on the cable&apos;s side, and the wrap about the peg."/></MetadataFields>

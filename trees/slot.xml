@@ -125,6 +125,7 @@
       <input_port name="max_width_m" type="double" default="0.03">Width at which to give up opening, m.</input_port>
       <input_port name="step_m" type="double" default="0">Opening a step, m (0: open continuously).</input_port>
       <input_port name="settle_s" type="double" default="0.1">Wait after each step for the tactile reading, s.</input_port>
+      <input_port name="beyond_m" type="double" default="0">Further opening once the grip is let go, m (a loose cage round the cable).</input_port>
     </Action>
     <Action ID="PlanSlot">
       <MetadataFields><Metadata description="Plans the slot primitive: the lift and swing aside about the previous fixture, the slide along the cable on the board beside the slot (radial from the previous fixture), the lift and swing over the walls until the span from the previous fixture passes the slot&apos;s mouth, the touch, the alignment onto the axis past the far end, the descent, the wiggle axis and the seated check&apos;s tug."/></MetadataFields>

@@ -132,6 +132,9 @@ pub struct OpenUntilGripForce {
     start_width_m: Option<f64>,
     /// Time waited since the last step ended, s (stepping only).
     settled_s: Option<f64>,
+    /// Widening by `beyond_m` once let go (the operation is `op`): what to
+    /// report when it ends.
+    widening: Option<String>,
 }
 
 impl OpenUntilGripForce {
@@ -139,11 +142,34 @@ impl OpenUntilGripForce {
         self.op = None;
         self.start_width_m = None;
         self.settled_s = None;
+        let beyond: f64 = ctx.input("beyond_m")?;
+        if beyond > 0.0 {
+            let max_width = ctx
+                .input::<f64>("max_width_m")?
+                .min(gripper_spec::MAX_WIDTH_M);
+            let opened = ctx.rig.gripper.state()?.width_m;
+            let target = (opened + beyond).min(max_width.max(opened));
+            self.op = Some(ctx.rig.gripper.move_to(target, speed(ctx)?)?);
+            self.widening = Some(format!("{detail}, then {:.2} mm", target * 1e3));
+            return Ok(NodeStatus::Running);
+        }
         ctx.set_detail(detail);
         Ok(NodeStatus::Success)
     }
 
     fn step(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        if self.widening.is_some() {
+            if let Some(op) = &self.op
+                && finished(op)?.is_none()
+            {
+                return Ok(NodeStatus::Running);
+            }
+            self.op = None;
+            if let Some(detail) = self.widening.take() {
+                ctx.set_detail(detail);
+            }
+            return Ok(NodeStatus::Success);
+        }
         let threshold: f64 = ctx.input("force_n")?;
         let step_m: f64 = ctx.input("step_m")?;
         let max_width = ctx
@@ -250,7 +276,21 @@ impl OpenUntilGripForce {
 /// The least opening before a low force reading counts as let go, m.
 const MIN_OPENING_M: f64 = 0.0002;
 
-gripper_operation_leaf!(OpenUntilGripForce);
+impl Leaf for OpenUntilGripForce {
+    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
+        let out = self.step(ctx);
+        if out.is_err() {
+            self.halt(ctx);
+        }
+        out
+    }
+
+    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
+        let op = self.op.take();
+        *self = OpenUntilGripForce::default();
+        stop_gripper(ctx, op);
+    }
+}
 
 /// Moves the fingers to a width (no force control).
 #[derive(Default)]
@@ -341,6 +381,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::input("max_width_m", Float, Some("0.03"), "Width at which to give up opening, m."),
             PortSpec::input("step_m", Float, Some("0"), "Opening a step, m (0: open continuously)."),
             PortSpec::input("settle_s", Float, Some("0.1"), "Wait after each step for the tactile reading, s."),
+            PortSpec::input("beyond_m", Float, Some("0"), "Further opening once the grip is let go, m (a loose cage round the cable)."),
         ],
         || Box::new(OpenUntilGripForce::default())));
     lib.add(NodeSpec::leaf(

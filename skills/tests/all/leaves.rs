@@ -464,6 +464,55 @@ fn open_until_grip_force_in_steps_waits_for_the_reading_after_each_step() {
     }
 }
 
+/// `beyond_m`: once the grip is let go the fingers open that much further, a
+/// loose cage round the cable, before the leaf succeeds.
+#[test]
+fn open_until_grip_force_opens_beyond_the_release_when_asked() {
+    let mock = MockRig::new();
+    mock.gripper.set_part(Some(0.004));
+    let rig = mock.rig();
+    let _ = rig.gripper.grasp(20.0, 0.1).unwrap();
+    cablebt_hw::Clock::advance_to(&*mock.clock, 2.0).unwrap();
+    mock.gripper.take_commands();
+    mock.touch.script_fn(|_, _, g| {
+        let f = if g.status == cablebt_hw::GripperStatus::Holding {
+            20.0
+        } else {
+            ((0.0045 - g.width_m) / 0.0005).clamp(0.0, 1.0)
+        };
+        TactileState {
+            contact: f > 0.0,
+            normal_force_n: f,
+            ..Default::default()
+        }
+    });
+    let mut tree = leaf_tree(
+        &mock,
+        r#"<OpenUntilGripForce force_n="0.3" beyond_m="0.0005"/>"#,
+    );
+    assert_eq!(run(&mock, &mut tree, 0.004, 5.0).0, NodeStatus::Success);
+    let cmds: Vec<GripperCommand> = mock
+        .gripper
+        .commands()
+        .into_iter()
+        .map(|c| c.command)
+        .collect();
+    let stopped_at = match cmds[..] {
+        [
+            GripperCommand::Release { .. },
+            GripperCommand::Stop,
+            GripperCommand::MoveTo { width_m, .. },
+        ] => width_m - 0.0005,
+        _ => panic!("{cmds:?}"),
+    };
+    assert!(stopped_at > 0.00435, "widened from {stopped_at} m");
+    let width = cablebt_hw::Gripper::state(&*mock.gripper).unwrap().width_m;
+    assert!(
+        (width - (stopped_at + 0.0005)).abs() < 1e-9,
+        "ended at {width} m"
+    );
+}
+
 #[test]
 fn sample_near_point_starts_at_the_centre_then_draws_seeded_points_in_the_disc() {
     let draw = |seed: &str| -> Vec<Vector2<f64>> {
