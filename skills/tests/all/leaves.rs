@@ -376,8 +376,9 @@ fn close_until_grip_force_fails_on_no_part_and_stops_when_halted() {
     assert!(width > 0.1, "the fingers stopped early, at {width} m");
 }
 
-#[test]
-fn open_until_grip_force_releases_until_the_grip_is_light() {
+/// A mock gripper holding a 4 mm part at 20 N, whose tactile grip fades
+/// linearly once the fingers open, from the part's width to 0.5 mm beyond it.
+fn fading_grip_mock() -> MockRig {
     let mock = MockRig::new();
     mock.gripper.set_part(Some(0.004));
     let rig = mock.rig();
@@ -396,6 +397,12 @@ fn open_until_grip_force_releases_until_the_grip_is_light() {
             ..Default::default()
         }
     });
+    mock
+}
+
+#[test]
+fn open_until_grip_force_releases_until_the_grip_is_light() {
+    let mock = fading_grip_mock();
     let mut tree = leaf_tree(&mock, r#"<OpenUntilGripForce force_n="0.3"/>"#);
     assert_eq!(run(&mock, &mut tree, 0.004, 5.0).0, NodeStatus::Success);
     let cmds: Vec<GripperCommand> = mock
@@ -416,25 +423,7 @@ fn open_until_grip_force_releases_until_the_grip_is_light() {
 /// tenths of a millimetre ends light rather than open.
 #[test]
 fn open_until_grip_force_in_steps_waits_for_the_reading_after_each_step() {
-    let mock = MockRig::new();
-    mock.gripper.set_part(Some(0.004));
-    let rig = mock.rig();
-    let _ = rig.gripper.grasp(20.0, 0.1).unwrap();
-    cablebt_hw::Clock::advance_to(&*mock.clock, 2.0).unwrap();
-    mock.gripper.take_commands();
-    // The grip fades linearly from the part's width to 0.5 mm beyond it.
-    mock.touch.script_fn(|_, _, g| {
-        let f = if g.status == cablebt_hw::GripperStatus::Holding {
-            20.0
-        } else {
-            ((0.0045 - g.width_m) / 0.0005).clamp(0.0, 1.0)
-        };
-        TactileState {
-            contact: f > 0.0,
-            normal_force_n: f,
-            ..Default::default()
-        }
-    });
+    let mock = fading_grip_mock();
     let mut tree = leaf_tree(
         &mock,
         r#"<OpenUntilGripForce force_n="0.3" step_m="0.0001" settle_s="0.1" speed_m_per_s="0.01"/>"#,
@@ -468,24 +457,7 @@ fn open_until_grip_force_in_steps_waits_for_the_reading_after_each_step() {
 /// loose cage round the cable, before the leaf succeeds.
 #[test]
 fn open_until_grip_force_opens_beyond_the_release_when_asked() {
-    let mock = MockRig::new();
-    mock.gripper.set_part(Some(0.004));
-    let rig = mock.rig();
-    let _ = rig.gripper.grasp(20.0, 0.1).unwrap();
-    cablebt_hw::Clock::advance_to(&*mock.clock, 2.0).unwrap();
-    mock.gripper.take_commands();
-    mock.touch.script_fn(|_, _, g| {
-        let f = if g.status == cablebt_hw::GripperStatus::Holding {
-            20.0
-        } else {
-            ((0.0045 - g.width_m) / 0.0005).clamp(0.0, 1.0)
-        };
-        TactileState {
-            contact: f > 0.0,
-            normal_force_n: f,
-            ..Default::default()
-        }
-    });
+    let mock = fading_grip_mock();
     let mut tree = leaf_tree(
         &mock,
         r#"<OpenUntilGripForce force_n="0.3" beyond_m="0.0005"/>"#,
