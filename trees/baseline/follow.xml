@@ -2,13 +2,12 @@
 <!--
   Baseline without tactile sensing (paper, Section V): the follow trajectory generated
   analytically from the task's fixture poses and run open loop. Open the fingers, go down
-  round the cable where it leaves the clamp (its first centimetres are straight), close
-  to a fixed width just over the cable's diameter (no force, no tactile condition) and
-  slide along the straight line toward the next fixture with the fingertips just above
-  the board, stopping clear of it with the cable between the fingers for the next
-  primitive. (A force grasp pulled away from the clamp stops the arm on its 50 N limit
-  before the cable slips through the fingers.) Numbers are this subtree's ports, set from trees/params.toml
-  [baseline.follow].
+  round the cable where it leaves the clamp (its first centimetres are straight), grasp
+  it with a fixed force, open to a fixed width just inside the cable's diameter (a light
+  sliding grip, no tactile condition) and slide along the straight line toward the next
+  fixture with the fingertips just above the board, stopping clear of it with the cable
+  between the fingers for the next primitive. Numbers are this subtree's ports, set from
+  trees/params.toml [baseline.follow].
 -->
 <root BTCPP_format="4">
   <BehaviorTree ID="follow">
@@ -17,13 +16,19 @@
       <GripperMoveTo name="open" width_m="{open_width_m}"/>
       <MoveToPose name="above the clamp's exit" target="{grasp_above}" speed_m_per_s="{approach_speed_m_per_s}"/>
       <MoveToPose name="down to the cable" target="{grasp}" speed_m_per_s="{descend_speed_m_per_s}"/>
-      <GripperMoveTo name="close round the cable" width_m="{slide_width_m}"/>
+      <GripperGrasp name="grasp the cable" force_n="{grasp_force_n}"/>
+      <GripperMoveTo name="loosen to the sliding width" width_m="{slide_width_m}"/>
       <MoveToPose name="slide toward the next fixture" target="{target}" speed_m_per_s="{pull_speed_m_per_s}"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
   </BehaviorTree>
 
   <TreeNodesModel>
+    <Action ID="GripperGrasp">
+      <MetadataFields><Metadata description="Closes the fingers with a force limit and succeeds when the gripper reports it holds a part (no tactile condition)."/></MetadataFields>
+      <input_port name="force_n" type="double" default="5.0">Grasp force, N (clamped to the gripper&apos;s 5 to 80 N).</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.05">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+    </Action>
     <Action ID="GripperMoveTo">
       <MetadataFields><Metadata description="Moves the fingers to a width."/></MetadataFields>
       <input_port name="width_m" type="double">Opening between the fingers, m.</input_port>
@@ -65,6 +70,7 @@
       <input_port name="grasp_height_m" type="double" default="0.00075">TCP (fingertip) height at the grasp, m.</input_port>
       <input_port name="approach_height_m" type="double" default="0.05">TCP height above the grasp before descending, m.</input_port>
       <input_port name="stop_short_m" type="double" default="0.06">Distance before the next fixture's centre where the pull ends, m.</input_port>
+      <input_port name="grasp_force_n" type="double" default="5.0">Force of the grasp on the cable, N.</input_port>
       <input_port name="slide_width_m" type="double" default="0.005">Finger opening round the cable during the slide, m.</input_port>
       <input_port name="approach_speed_m_per_s" type="double" default="0.05">TCP speed to the approach pose, m/s.</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.01">TCP speed down to the grasp, m/s.</input_port>
