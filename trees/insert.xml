@@ -102,7 +102,7 @@
       </RetryUntilSuccessful>
       <SpiralForceSearch name="let the plug settle between the walls" force_n="{settle_force_n}" max_radius_m="0" compliant_speed_m_per_s="{settle_speed_m_per_s}" duration_s="{settle_s}" compliant_xy="true"/>
       <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
-      <SetGripForce name="loosen the grip" force_n="{release_grasp_force_n}"/>
+      <GripperGrasp name="loosen the grip" force_n="{release_grasp_force_n}" speed_m_per_s="0.01"/>
       <GripperMoveTo name="release the plug" width_m="{release_width_m}" speed_m_per_s="0.05"/>
       <PlanEscape name="look for the cable" fixture="{fixture}" between_rad="{escape_between_rad}" across_rad="{escape_across_rad}" forward_m="{escape_forward_m}" back_m="{escape_back_m}" escape="{escape}"/>
       <MoveToPose name="out from under the cable" target="{escape}" speed_m_per_s="0.02"/>
@@ -132,6 +132,11 @@
       <MetadataFields><Metadata description="Succeeds while the force along the cable is falling faster than a rate (a sudden drop)."/></MetadataFields>
       <input_port name="rate_n_per_s" type="double" default="5.0">Rate of fall, N/s.</input_port>
     </Condition>
+    <Action ID="GripperGrasp">
+      <MetadataFields><Metadata description="Closes the fingers with a force limit and succeeds when the gripper reports it holds a part (no tactile condition)."/></MetadataFields>
+      <input_port name="force_n" type="double" default="5.0">Grasp force, N (clamped to the gripper&apos;s 5 to 80 N).</input_port>
+      <input_port name="speed_m_per_s" type="double" default="0.05">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
+    </Action>
     <Action ID="GripperMoveTo">
       <MetadataFields><Metadata description="Moves the fingers to a width."/></MetadataFields>
       <input_port name="width_m" type="double">Opening between the fingers, m.</input_port>
@@ -213,11 +218,6 @@
       <input_port name="seed" type="int" default="0">Seed for the generator (read on the first draw).</input_port>
       <input_port name="first_exact" type="bool" default="true">Whether the first draw is the centre itself.</input_port>
       <output_port name="sample" type="Pose3">The drawn pose, in B.</output_port>
-    </Action>
-    <Action ID="SetGripForce">
-      <MetadataFields><Metadata description="Sets the force of a grasp already holding, from where the fingers are."/></MetadataFields>
-      <input_port name="force_n" type="double" default="5.0">Grasp force, N (5 to 80).</input_port>
-      <input_port name="speed_m_per_s" type="double" default="0.01">Finger speed, m/s (capped at the gripper&apos;s limit).</input_port>
     </Action>
     <Action ID="SpiralForceSearch">
       <MetadataFields><Metadata description="Presses down along B&apos;s z with a force while the position axes follow an Archimedean spiral about the start."/></MetadataFields>

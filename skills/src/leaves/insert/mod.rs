@@ -430,54 +430,10 @@ impl Leaf for ToolOffsetPose {
     fn halt(&mut self, _ctx: &mut LeafCtx<'_>) {}
 }
 
-/// Sets the force of a grasp already holding (a grasp at the new force from
-/// where the fingers are), and succeeds once the gripper reports it done: the
-/// held plug loosened before the release.
-#[derive(Default)]
-pub struct SetGripForce {
-    op: Option<cablebt_hw::Operation>,
-}
-
-impl Leaf for SetGripForce {
-    fn tick(&mut self, ctx: &mut LeafCtx<'_>) -> Result<NodeStatus, LeafError> {
-        use cablebt_hw::OpState;
-        let Some(op) = &self.op else {
-            let force: f64 = ctx.input("force_n")?;
-            let speed: f64 = ctx.input("speed_m_per_s")?;
-            let force = force.clamp(spec::gripper::MIN_FORCE_N, spec::gripper::MAX_FORCE_N);
-            let speed = speed.abs().min(spec::gripper::MAX_SPEED_M_PER_S);
-            self.op = Some(ctx.rig.gripper.grasp(force, speed)?);
-            ctx.set_detail(format!("grasp force {force:.1} N"));
-            return Ok(NodeStatus::Running);
-        };
-        match op.poll() {
-            OpState::Running => Ok(NodeStatus::Running),
-            OpState::Succeeded => {
-                self.op = None;
-                Ok(NodeStatus::Success)
-            }
-            OpState::Failed(e) => {
-                self.op = None;
-                Err(LeafError::from(e))
-            }
-            OpState::Cancelled => {
-                self.op = None;
-                Err(LeafError::Failed("the grasp was cancelled".into()))
-            }
-        }
-    }
-
-    fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
-        if self.op.take().is_some() {
-            let _ = ctx.rig.gripper.stop();
-        }
-    }
-}
-
 pub(crate) fn register(lib: &mut NodeLibrary) {
     escape::register(lib);
-    use PortType::{Float, Pose2D as P2, Pose3, Vector3 as V3};
-    let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
+    use PortType::{Pose2D as P2, Pose3, Vector3 as V3};
+    let f = PortSpec::float;
     lib.add(NodeSpec::leaf(
         "LocatePlug",
         NodeCategory::Action,
@@ -506,20 +462,6 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::input("compliant_xy", PortType::Bool, Some("false"), "Whether B's x and y are compliant with no force as well (the spiral then only moves the targets)."),
         ],
         || Box::new(SpiralForceSearch::default()),
-    ));
-    lib.add(NodeSpec::leaf(
-        "SetGripForce",
-        NodeCategory::Action,
-        "Sets the force of a grasp already holding, from where the fingers are.",
-        vec![
-            f("force_n", "5.0", "Grasp force, N (5 to 80)."),
-            f(
-                "speed_m_per_s",
-                "0.01",
-                "Finger speed, m/s (capped at the gripper's limit).",
-            ),
-        ],
-        || Box::new(SetGripForce::default()),
     ));
     lib.add(NodeSpec::leaf(
         "DepthReached",
