@@ -306,6 +306,11 @@ impl PortSpec {
         }
     }
 
+    /// A floating-point input port with a default (the leaves' numbers).
+    pub fn float(name: &str, default: &str, description: &str) -> Self {
+        Self::input(name, PortType::Float, Some(default), description)
+    }
+
     /// An output port (required: it must name a blackboard key).
     pub fn output(name: &str, ty: PortType, description: &str) -> Self {
         Self {

@@ -255,7 +255,7 @@ fn plan_insert(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
 
 pub(crate) fn register(lib: &mut NodeLibrary) {
     use PortType::{Float, Pose2D as P2, Pose3, Text, Vector3 as V3};
-    let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
+    let f = PortSpec::float;
     lib.add(NodeSpec::leaf(
         "GripperGrasp",
         NodeCategory::Action,

@@ -236,9 +236,8 @@ impl Leaf for WrapAboutPeg {
 }
 
 pub(crate) fn register(lib: &mut NodeLibrary) {
-    use PortType::{Float, Vector3 as V3};
-    let f =
-        |name: &str, default: &str, what: &str| PortSpec::input(name, Float, Some(default), what);
+    use PortType::Vector3 as V3;
+    let f = PortSpec::float;
     lib.add(NodeSpec::leaf(
         "WrapAboutPeg",
         NodeCategory::Action,

@@ -268,7 +268,7 @@ impl Leaf for Constant {
 
 pub(crate) fn register(lib: &mut NodeLibrary) {
     use PortType::{Bool, Float, Int, Pose2D as P2, Pose3, Text, Vector3 as V3};
-    let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
+    let f = PortSpec::float;
     let planner =
         |lib: &mut NodeLibrary, name: &str, description: &str, ports: Vec<PortSpec>, plan: Plan| {
             lib.add(NodeSpec::leaf(

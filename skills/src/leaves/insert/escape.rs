@@ -144,8 +144,8 @@ impl Leaf for PlanEscape {
 }
 
 pub(super) fn register(lib: &mut NodeLibrary) {
-    use PortType::{Float, Int, Pose2D as P2, Pose3};
-    let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
+    use PortType::{Int, Pose2D as P2, Pose3};
+    let f = PortSpec::float;
     lib.add(NodeSpec::leaf(
         "PlanEscape",
         NodeCategory::Action,

@@ -224,7 +224,7 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
 
 pub(crate) fn register(lib: &mut NodeLibrary) {
     use PortType::{Float, Pose2D as P2, Pose3, Vector3 as V3};
-    let f = |name: &str, d: &str, what: &str| PortSpec::input(name, Float, Some(d), what);
+    let f = PortSpec::float;
     let plan: Plan = plan_slot;
     lib.add(NodeSpec::leaf(
         "PlanSlot",
