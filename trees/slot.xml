@@ -21,7 +21,7 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="slot">
     <Sequence name="slot">
-      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" route_arc_m="{route_arc_m}" raise="{raise}" swing_center="{swing_center}" swing_rad="{swing_rad}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" tug_out="{tug_out}" away="{away}" along="{along}" board_height_m="{board_height_m}" lower_height_m="{lower_height_m}" swing_height_m="{swing_height_m}" wall_clearance_m="{wall_clearance_m}" finger_gap_m="{slide_width_m}" tug_m="{tug_m}" radial_slide="{radial_slide}" slide_yaw_fraction="{slide_yaw_fraction}" side_m="{side_m}"/>
+      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" route_arc_m="{route_arc_m}" raise="{raise}" swing_center="{swing_center}" swing_rad="{swing_rad}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" tug_out="{tug_out}" away="{away}" along="{along}" board_height_m="{board_height_m}" lower_height_m="{lower_height_m}" swing_height_m="{swing_height_m}" wall_clearance_m="{wall_clearance_m}" finger_gap_m="{slide_width_m}" tug_m="{tug_m}" radial_slide="{radial_slide}" slide_yaw_fraction="{slide_yaw_fraction}" side_m="{side_m}" touch_height_m="{touch_height_m}" press_height_m="{press_height_m}" beyond_m="{beyond_m}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <MoveToPose name="up off the board" target="{raise}" speed_m_per_s="{move_speed_m_per_s}"/>
       <MoveArc name="swing aside" center="{swing_center}" angle_rad="{swing_rad}" speed_m_per_s="{move_speed_m_per_s}"/>
@@ -220,6 +220,9 @@
       <input_port name="seated_tension_n" type="double" default="0.35">Rise of the tension over its tare during the tug across that means the walls hold the cable (it is seated), N.</input_port>
       <input_port name="tug_speed_m_per_s" type="double" default="0.003">Speed of the tug across the slot, m/s.</input_port>
       <input_port name="max_seat_attempts" type="int" default="2">Seatings (straighten, descend, tug) before giving up.</input_port>
+      <input_port name="touch_height_m" type="double" default="0.02">TCP height where the cable meets the walls&apos; tops past the far end, m.</input_port>
+      <input_port name="press_height_m" type="double" default="0.006">TCP height at the end of the descent, m.</input_port>
+      <input_port name="beyond_m" type="double" default="0.02">Distance of the TCP past the slot&apos;s far end, m.</input_port>
     </SubTree>
   </TreeNodesModel>
 </root>

@@ -295,6 +295,7 @@ impl NodeLibrary {
     pub fn standard() -> Self {
         let mut lib = Self::builtins();
         crate::leaves::arm::register(&mut lib);
+        crate::leaves::slide::register(&mut lib);
         crate::leaves::gripper::register(&mut lib);
         crate::leaves::tactile::register(&mut lib);
         crate::leaves::plan::register(&mut lib);

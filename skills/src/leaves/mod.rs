@@ -3,7 +3,8 @@
 //!
 //! | module | leaves |
 //! |---|---|
-//! | [`arm`] | `MoveToPose`, `MoveLine`, `MoveArc`, `HybridForceMotion`, `SlideAlongCable`, `ReadTcpPose` |
+//! | [`arm`] | `MoveToPose`, `MoveLine`, `MoveArc`, `HybridForceMotion`, `ReadTcpPose` |
+//! | [`slide`] | `SlideAlongCable` |
 //! | [`gripper`] | `CloseUntilGripForce`, `OpenUntilGripForce`, `GripperMoveTo` |
 //! | [`tactile`] | `GripForceAbove`, `GripForceBelow`, `TensionAbove`, `TorqueSpike`, `ForceDrop`, `ContactLost`, `ContactCentred`, `TcpNear` |
 //! | [`pivot`] | `WrapAboutPeg` |
@@ -26,6 +27,7 @@ pub mod gripper;
 pub mod insert;
 pub mod pivot;
 pub mod plan;
+pub mod slide;
 pub mod slot;
 pub mod tactile;
 
