@@ -14,20 +14,21 @@
   straight along the axis, and move down. A sudden in-plane torque means the cable hit a
   wall, so the robot wiggles horizontally (across the slot) while moving down until the
   torque clears, then descends straight again. Each wiggle is one retry; the number is
-  bounded. Then a tug across the slot (8 mm): the walls of a seated cable resist it, felt
+  bounded. At the bottom, pull along the axis again until taut (the descent leaves the
+  span slack: the stiff cable arches up over the near end). Then a tug across the slot (8 mm): the walls of a seated cable resist it, felt
   as the tension along the cable rising over its tare; when it does not, a bounded redo
   (back onto the axis, straighten, descend, tug again).
 -->
 <root BTCPP_format="4">
   <BehaviorTree ID="slot">
     <Sequence name="slot">
-      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" route_arc_m="{route_arc_m}" raise="{raise}" swing_center="{swing_center}" swing_rad="{swing_rad}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" tug_out="{tug_out}" away="{away}" along="{along}" board_height_m="{board_height_m}" lower_height_m="{lower_height_m}" swing_height_m="{swing_height_m}" wall_clearance_m="{wall_clearance_m}" finger_gap_m="{slide_width_m}" tug_m="{tug_m}" radial_slide="{radial_slide}" slide_yaw_fraction="{slide_yaw_fraction}" side_m="{side_m}" touch_height_m="{touch_height_m}" press_height_m="{press_height_m}" beyond_m="{beyond_m}"/>
+      <PlanSlot fixture="{fixture}" prev_fixture="{prev_fixture}" start_pose="{start_pose}" route_arc_m="{route_arc_m}" raise="{raise}" swing_center="{swing_center}" swing_rad="{swing_rad}" low="{low}" ground="{ground}" aside="{aside}" beside="{beside}" lifted="{lifted}" mouth="{mouth}" touch="{touch}" align="{align}" down="{down}" wiggle_axis="{wiggle_axis}" away="{away}" along="{along}" board_height_m="{board_height_m}" lower_height_m="{lower_height_m}" swing_height_m="{swing_height_m}" wall_clearance_m="{wall_clearance_m}" finger_gap_m="{slide_width_m}" radial_slide="{radial_slide}" slide_yaw_fraction="{slide_yaw_fraction}" side_m="{side_m}" touch_height_m="{touch_height_m}" press_height_m="{press_height_m}" beyond_m="{beyond_m}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <MoveToPose name="up off the board" target="{raise}" speed_m_per_s="{move_speed_m_per_s}"/>
       <MoveArc name="swing aside" center="{swing_center}" angle_rad="{swing_rad}" speed_m_per_s="{move_speed_m_per_s}"/>
       <MoveToPose name="onto the slide's line" target="{aside}" speed_m_per_s="{move_speed_m_per_s}"/>
       <MoveToPose name="down toward the board" target="{low}" speed_m_per_s="{move_speed_m_per_s}"/>
-      <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
+      <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}" beyond_m="{cage_margin_m}"/>
       <MoveToPose name="fingertips to the board" target="{ground}" speed_m_per_s="0.005"/>
       <MoveToPose name="slide beside the slot" target="{beside}" speed_m_per_s="{move_speed_m_per_s}"/>
       <CloseUntilGripForce name="grip again" force_n="{grip_force_n}"/>
@@ -67,14 +68,19 @@
               </ForceFailure>
             </Fallback>
           </RetryUntilSuccessful>
+          <ReactiveFallback name="taut at the bottom">
+            <TensionAbove name="taut in the slot" threshold_n="{straighten_tension_n}"/>
+            <MoveLine name="pull along the slot" direction="{along}" distance_m="{pull_max_m}" speed_m_per_s="0.005"/>
+          </ReactiveFallback>
+          <ReadTcpPose name="where the tug starts" pose="{seat_pose}"/>
           <ReadTension name="tare before the tug" tension_n="{tug_tare_n}"/>
           <ReactiveFallback name="tug across until the walls resist">
             <TensionAbove name="the walls resist" threshold_n="{seated_tension_n}" offset_n="{tug_tare_n}"/>
             <ForceFailure>
-              <MoveToPose name="tug across" target="{tug_out}" speed_m_per_s="{tug_speed_m_per_s}"/>
+              <MoveLine name="tug across" direction="{wiggle_axis}" distance_m="{tug_m}" speed_m_per_s="{tug_speed_m_per_s}"/>
             </ForceFailure>
           </ReactiveFallback>
-          <MoveToPose name="back onto the axis" target="{down}" speed_m_per_s="{tug_speed_m_per_s}"/>
+          <MoveToPose name="back onto the axis" target="{seat_pose}" speed_m_per_s="{tug_speed_m_per_s}"/>
         </Sequence>
       </RetryUntilSuccessful>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
@@ -128,7 +134,7 @@
       <input_port name="beyond_m" type="double" default="0">Further opening once the grip is let go, m (a loose cage round the cable).</input_port>
     </Action>
     <Action ID="PlanSlot">
-      <MetadataFields><Metadata description="Plans the slot primitive: the lift and swing aside about the previous fixture, the slide along the cable on the board beside the slot (radial from the previous fixture), the lift and swing over the walls until the span from the previous fixture passes the slot&apos;s mouth, the touch, the alignment onto the axis past the far end, the descent, the wiggle axis and the seated check&apos;s tug."/></MetadataFields>
+      <MetadataFields><Metadata description="Plans the slot primitive: the lift and swing aside about the previous fixture, the slide along the cable on the board beside the slot (radial from the previous fixture), the lift and swing over the walls until the span from the previous fixture passes the slot&apos;s mouth, the touch, the alignment onto the axis past the far end, the descent and the wiggle axis (across the slot, also the seated check&apos;s tug)."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The slot, in B.</input_port>
       <input_port name="prev_fixture" type="Pose2D">The previous fixture on the route, in B.</input_port>
       <input_port name="start_pose" type="Pose3">TCP pose where the primitive starts (the hand-off, the cable taut from the previous fixture), in B.</input_port>
@@ -146,7 +152,6 @@
       <input_port name="radial_slide" type="bool" default="true">Whether the slide on the board runs radially from the previous fixture, T&apos;s x along it (else parallel to the slot&apos;s axis, side_m beside it, T&apos;s x along the axis).</input_port>
       <input_port name="slide_yaw_fraction" type="double" default="1">How far T&apos;s x turns from the slot&apos;s axis toward a radial slide&apos;s line, as a fraction of the angle between them (1: along the line).</input_port>
       <input_port name="side_m" type="double" default="0.04">Distance beside the slot&apos;s axis of a slide parallel to it, m.</input_port>
-      <input_port name="tug_m" type="double" default="0.008">Length of the seated check&apos;s tug across the slot, m.</input_port>
       <output_port name="raise" type="Pose3">The hand-off raised to the swing height, T&apos;s x along the span.</output_port>
       <output_port name="swing_center" type="Vector3">Where the held span comes from (the swing&apos;s centre), in B.</output_port>
       <output_port name="swing_rad" type="double">Angle of the swing aside about it, rad, counter-clockwise.</output_port>
@@ -160,7 +165,6 @@
       <output_port name="align" type="Pose3">Past the far end on the slot&apos;s axis at the touch height, along the axis.</output_port>
       <output_port name="down" type="Pose3">Past the far end on the axis at the end of the descent.</output_port>
       <output_port name="wiggle_axis" type="Vector3">Horizontal axis across the slot, in B.</output_port>
-      <output_port name="tug_out" type="Pose3">The pose down moved the tug&apos;s length across the slot.</output_port>
       <output_port name="along" type="Vector3">Unit direction of the slot&apos;s axis away from the previous fixture, in B.</output_port>
       <output_port name="away" type="Vector3">Unit direction from the previous fixture to the pose beside the far end, in B (the pull that makes the span taut).</output_port>
     </Action>
@@ -223,6 +227,7 @@
       <input_port name="touch_height_m" type="double" default="0.02">TCP height where the cable meets the walls&apos; tops past the far end, m.</input_port>
       <input_port name="press_height_m" type="double" default="0.006">TCP height at the end of the descent, m.</input_port>
       <input_port name="beyond_m" type="double" default="0.02">Distance of the TCP past the slot&apos;s far end, m.</input_port>
+      <input_port name="cage_margin_m" type="double" default="0">Further opening once the loosened grip lets go, before the slide beside the slot, m (a loose cage round the cable).</input_port>
     </SubTree>
   </TreeNodesModel>
 </root>

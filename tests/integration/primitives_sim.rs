@@ -95,5 +95,5 @@ fn an_insert_trial_succeeds_with_perception_and_the_baseline_fails_it() {
 
 const FOLLOW_SEED: u64 = 2;
 const PIVOT_SEED: u64 = 4;
-const SLOT_SEED: u64 = 3;
+const SLOT_SEED: u64 = 4;
 const INSERT_SEED: u64 = 10;

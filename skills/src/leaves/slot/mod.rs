@@ -86,7 +86,6 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let press: f64 = ctx.input("press_height_m")?;
     let clearance: f64 = ctx.input("wall_clearance_m")?;
     let gap: f64 = ctx.input("finger_gap_m")?;
-    let tug: f64 = ctx.input("tug_m")?;
     let anchor = anchor_of(&prev, route_arc_m);
     let along = axis(&slot, anchor);
     let left = left_normal(along);
@@ -216,7 +215,6 @@ fn plan_slot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     ctx.output("align", tool_down_pose(at(past, touch_z), yaw))?;
     ctx.output("down", tool_down_pose(at(past, press), yaw))?;
     ctx.output("wiggle_axis", at(left, 0.0))?;
-    ctx.output("tug_out", tool_down_pose(at(past + left * tug, press), yaw))?;
     ctx.output("away", at(back, 0.0))?;
     ctx.output("along", at(along, 0.0))?;
     Ok(())
@@ -229,7 +227,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
     lib.add(NodeSpec::leaf(
         "PlanSlot",
         NodeCategory::Action,
-        "Plans the slot primitive: the lift and swing aside about the previous fixture, the slide along the cable on the board beside the slot (radial from the previous fixture), the lift and swing over the walls until the span from the previous fixture passes the slot's mouth, the touch, the alignment onto the axis past the far end, the descent, the wiggle axis and the seated check's tug.",
+        "Plans the slot primitive: the lift and swing aside about the previous fixture, the slide along the cable on the board beside the slot (radial from the previous fixture), the lift and swing over the walls until the span from the previous fixture passes the slot's mouth, the touch, the alignment onto the axis past the far end, the descent and the wiggle axis (across the slot, also the seated check's tug).",
         vec![
             PortSpec::input("fixture", P2, None, "The slot, in B."),
             PortSpec::input("prev_fixture", P2, None, "The previous fixture on the route, in B."),
@@ -253,7 +251,6 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::input("radial_slide", PortType::Bool, Some("true"), "Whether the slide on the board runs radially from the previous fixture, T's x along it (else parallel to the slot's axis, side_m beside it, T's x along the axis)."),
             f("slide_yaw_fraction", "1", "How far T's x turns from the slot's axis toward a radial slide's line, as a fraction of the angle between them (1: along the line)."),
             f("side_m", "0.04", "Distance beside the slot's axis of a slide parallel to it, m."),
-            f("tug_m", "0.008", "Length of the seated check's tug across the slot, m."),
             PortSpec::output("raise", Pose3, "The hand-off raised to the swing height, T's x along the span."),
             PortSpec::output("swing_center", V3, "Where the held span comes from (the swing's centre), in B."),
             PortSpec::output("swing_rad", Float, "Angle of the swing aside about it, rad, counter-clockwise."),
@@ -267,7 +264,6 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             PortSpec::output("align", Pose3, "Past the far end on the slot's axis at the touch height, along the axis."),
             PortSpec::output("down", Pose3, "Past the far end on the axis at the end of the descent."),
             PortSpec::output("wiggle_axis", V3, "Horizontal axis across the slot, in B."),
-            PortSpec::output("tug_out", Pose3, "The pose down moved the tug's length across the slot."),
             PortSpec::output("along", V3, "Unit direction of the slot's axis away from the previous fixture, in B."),
             PortSpec::output("away", V3, "Unit direction from the previous fixture to the pose beside the far end, in B (the pull that makes the span taut)."),
         ],

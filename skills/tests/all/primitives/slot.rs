@@ -97,6 +97,12 @@ fn held_x() -> f64 {
     0.30 + cablebt_core::spec::slot::HALF_LENGTH_M + 0.02
 }
 
+/// Where these scripts' slot hands off: they feel no tension at the bottom,
+/// so the pull that takes up the slack there runs its whole 2 cm along the axis.
+fn handed_off_x() -> f64 {
+    held_x() + 0.02
+}
+
 #[test]
 fn slot_slides_beside_the_slot_swings_over_and_goes_straight_down() {
     let (mock, mut tree, def, status) = slot(None, None, &[]);
@@ -165,7 +171,7 @@ fn slot_slides_beside_the_slot_swings_over_and_goes_straight_down() {
     let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
         panic!("no end pose")
     };
-    assert!((end.translation.vector - Vector3::new(held_x(), 0.20, 0.006)).norm() < 1e-3);
+    assert!((end.translation.vector - Vector3::new(handed_off_x(), 0.20, 0.006)).norm() < 1e-3);
     assert_within_speed_limits(&mock);
 }
 
@@ -212,7 +218,7 @@ fn slot_wiggles_on_a_torque_spike_until_it_clears_then_descends() {
         panic!("no end pose")
     };
     assert!(
-        (end.translation.vector - Vector3::new(held_x(), 0.20, 0.006)).norm() < 0.001,
+        (end.translation.vector - Vector3::new(handed_off_x(), 0.20, 0.006)).norm() < 0.001,
         "{end}"
     );
     assert_within_speed_limits(&mock);
@@ -341,7 +347,7 @@ fn slot_redoes_an_unseated_cable_once_then_hands_off() {
     let Some(PortValue::Pose3(end)) = tree.blackboard("end") else {
         panic!("no end pose")
     };
-    assert!((end.translation.vector - Vector3::new(held_x(), 0.20, 0.006)).norm() < 1e-3);
+    assert!((end.translation.vector - Vector3::new(handed_off_x(), 0.20, 0.006)).norm() < 1e-3);
 }
 
 /// The issue's hand-offs: "a re-tension branch catches a cable that slackened
@@ -436,4 +442,53 @@ fn slot_near_the_board_edge_slides_on_the_side_inside_the_workspace() {
         .map(|(_, p)| p.translation.y)
         .fold(f64::MIN, f64::max);
     assert!(max_y <= 0.45, "the TCP reached y = {max_y}");
+}
+
+/// Down past the far end the span is slack (the descent lets the stiff cable
+/// arch up over the near end): the slot pulls along its axis until the
+/// tension rises before the tug that checks the seating, and stops there.
+#[test]
+fn slot_takes_up_the_slack_at_the_bottom_before_the_tug() {
+    let mock = MockRig::new();
+    let start = tool_down_at(0.25, 0.20, 0.05, 0.0);
+    holding_at(&mock, &start);
+    // Taut once the fingers are 5 mm farther along the axis than the descent
+    // left them; the tug across then meets the walls.
+    let taut_x = held_x() + 0.005;
+    mock.touch.script_fn(move |_, arm, g| {
+        let mut st = pad_from_gripper(g);
+        let p = tcp_in_board(arm).translation.vector;
+        let off = (p.y - 0.20).abs();
+        if p.x > 0.33 && p.z < 0.012 {
+            if p.x >= taut_x {
+                st.shear_n.x = 2.5;
+            }
+            if off > 0.004 && off < 0.012 {
+                st.shear_n.x += 1.0;
+            }
+        }
+        st
+    });
+    let (mut tree, def) = shipped_slot(&mock, &start, &[]);
+    let (status, _) = run(&mock, &mut tree, DT, 120.0);
+    assert_eq!(status, NodeStatus::Success, "{:?}", tree.failure_reason());
+    let trace = tree.drain_trace();
+    let pull = &activations(&mock, &trace, &def, "pull along the slot")[0];
+    let first = pull[0].translation.vector;
+    let last = pull.last().unwrap().translation.vector;
+    println!("pulled from {first} to {last}, taut from x = {taut_x}");
+    assert!(
+        (first.x - held_x()).abs() < 1e-3,
+        "from the bottom: {first}"
+    );
+    assert!(
+        (last.y - 0.20).abs() < 1e-6 && (last.z - 0.006).abs() < 1e-6,
+        "along the axis at the bottom: {last}"
+    );
+    assert!(
+        last.x >= taut_x - 1e-3 && last.x < taut_x + 0.003,
+        "stopped once taut, not after the whole pull: {last}"
+    );
+    let tugs = activations(&mock, &trace, &def, "tug across");
+    assert_eq!(tugs.len(), 1, "then one tug, which meets the walls");
 }
