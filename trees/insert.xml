@@ -80,7 +80,7 @@
               </Fallback>
               <ReactiveFallback name="push in">
                 <DepthReached name="deep enough" reference="{top_pose}" depth_m="{insert_depth_m}"/>
-                <SpiralForceSearch name="push" force_n="{push_force_n}" max_radius_m="0" duration_s="{push_s}"/>
+                <SpiralForceSearch name="push" force_n="{push_force_n}" max_radius_m="0" duration_s="{push_s}" compliant_xy="true"/>
               </ReactiveFallback>
               <DepthReached name="in deep enough" reference="{top_pose}" depth_m="{inserted_m}"/>
             </Sequence>
@@ -104,8 +104,10 @@
       <MoveLine name="ease off the push" direction="0;0;1" distance_m="{ease_off_m}" speed_m_per_s="0.002"/>
       <GripperGrasp name="loosen the grip" force_n="{release_grasp_force_n}" speed_m_per_s="0.01"/>
       <GripperMoveTo name="release the plug" width_m="{release_width_m}" speed_m_per_s="0.05"/>
-      <PlanEscape name="look for the cable" fixture="{fixture}" between_rad="{escape_between_rad}" across_rad="{escape_across_rad}" forward_m="{escape_forward_m}" back_m="{escape_back_m}" escape="{escape}"/>
-      <MoveToPose name="out from under the cable" target="{escape}" speed_m_per_s="0.02"/>
+      <PlanEscape name="look for the cable" fixture="{fixture}" retract_m="{escape_retract_m}" side_step_m="{escape_side_step_m}" side_max_m="{escape_side_max_m}" margin_m="{escape_margin_m}" plug_margin_m="{escape_plug_margin_m}" plug_depth_m="{inserted_m}" max_width_m="{escape_max_width_m}" width="{escape_width}" escape="{escape}" aside="{escape_aside}"/>
+      <GripperMoveTo name="open for the way out" width_m="{escape_width}" speed_m_per_s="0.05"/>
+      <MoveToPose name="back off the plug" target="{escape}" speed_m_per_s="0.02"/>
+      <MoveToPose name="out from under the cable" target="{escape_aside}" speed_m_per_s="0.02"/>
       <MoveLine name="up clear" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.02"/>
       <ReadTcpPose name="hand-off" pose="{end_pose}"/>
     </Sequence>
@@ -171,16 +173,24 @@
       <input_port name="settle_timeout_s" type="double" default="1.0">How long to wait at the end for the TCP to arrive before failing, s.</input_port>
     </Action>
     <Action ID="PlanEscape">
-      <MetadataFields><Metadata description="Finds the cable rising off the inserted plug with the overhead camera and plans the opened fingers&apos; move along their length out from under it."/></MetadataFields>
+      <MetadataFields><Metadata description="Looks at the cable about the inserted plug with the overhead camera and plans the opened fingers&apos; shortest way out (back along them, across, then up) that keeps the gripper off the seen cable and the plug."/></MetadataFields>
       <input_port name="fixture" type="Pose2D">The socket, in B (the cloud is registered on its housing).</input_port>
-      <input_port name="between_rad" type="double" default="0.6">Angle of the cable from straight back along the fingers up to which it runs between them (no move), rad.</input_port>
-      <input_port name="across_rad" type="double" default="1.3">Angle up to which it crosses a finger&apos;s rear part (move forward), rad.</input_port>
-      <input_port name="forward_m" type="double" default="0.03">Forward move along the fingers, m.</input_port>
-      <input_port name="back_m" type="double" default="0.02">Backward move along the fingers (the cable sideways or ahead), m.</input_port>
-      <input_port name="min_height_m" type="double" default="0.03">Cable points higher than this count, m (the cable off the board).</input_port>
-      <input_port name="reach_m" type="double" default="0.15">Cable points nearer the socket than this count, m.</input_port>
-      <input_port name="min_points" type="int" default="5">Fewest cable points for the cable to count as seen.</input_port>
-      <output_port name="escape" type="Pose3">TCP pose with the fingers out from under the cable, in B.</output_port>
+      <input_port name="max_width_m" type="double" default="0.1">Widest opening tried (also half way to it, and none wider), m.</input_port>
+      <input_port name="retract_m" type="double" default="0.02">Longest move back along the fingers, m (tried at none, a quarter, a half and all of it).</input_port>
+      <input_port name="side_step_m" type="double" default="0.02">Step of the moves across the fingers, m.</input_port>
+      <input_port name="side_max_m" type="double" default="0.1">Longest move across the fingers either way, m.</input_port>
+      <input_port name="margin_m" type="double" default="0.008">Clearance kept between the gripper and a seen cable point, m.</input_port>
+      <input_port name="plug_margin_m" type="double" default="0.003">Clearance kept between the gripper and the plug, m.</input_port>
+      <input_port name="lift_check_m" type="double" default="0.15">How high the lift is checked, m.</input_port>
+      <input_port name="plug_depth_m" type="double" default="0.011">Depth of the plug&apos;s tip down the receptacle, m.</input_port>
+      <input_port name="min_height_m" type="double" default="0.008">Cable points higher than this count, m (the cable on the board is below the fingers).</input_port>
+      <input_port name="reach_m" type="double" default="0.25">Cable points nearer the socket than this count, m.</input_port>
+      <input_port name="near_m" type="double" default="0.05">Horizontal distance from the socket within which the cable off the plug&apos;s top is looked for, m.</input_port>
+      <input_port name="min_points" type="int" default="5">Fewest cable points there for it to count as seen; fewer, it is assumed hidden behind the gripper.</input_port>
+      <input_port name="hidden_fan_rad" type="double" default="0.6">Half angle of the fan of arcs back along the fingers where a hidden cable is assumed, rad.</input_port>
+      <output_port name="width" type="double">Opening the fingers widen to first, m.</output_port>
+      <output_port name="escape" type="Pose3">TCP pose after the move back along the fingers, in B.</output_port>
+      <output_port name="aside" type="Pose3">TCP pose after the move across them, where the lift starts, in B.</output_port>
     </Action>
     <Action ID="PlanInsert">
       <MetadataFields><Metadata description="Plans the insertion primitive: where the camera sees the board clear of the arm, and the plug pointing down above the socket."/></MetadataFields>
@@ -299,12 +309,14 @@
       <input_port name="settle_force_n" type="double" default="1.0">Downward force while the inserted plug settles between the receptacle&apos;s walls, N.</input_port>
       <input_port name="settle_speed_m_per_s" type="double" default="0.005">Speed limit of the settling, m/s.</input_port>
       <input_port name="settle_s" type="double" default="0.6">How long the plug settles, s.</input_port>
-      <input_port name="escape_between_rad" type="double" default="0.6">Angle of the cable the camera sees leaving the released plug, from straight back along the fingers, up to which it runs between them (the fingers only lift), rad.</input_port>
-      <input_port name="escape_across_rad" type="double" default="1.3">Angle up to which it crosses over a finger's rear part (the fingers move forward along their length first), rad; beyond, they move back.</input_port>
-      <input_port name="escape_forward_m" type="double" default="0.03">Forward move out from under the cable, m (the gripper's body stays off the housing).</input_port>
-      <input_port name="escape_back_m" type="double" default="0.02">Backward move out from under the cable, m.</input_port>
+      <input_port name="escape_retract_m" type="double" default="0.02">Longest move back along the opened fingers off the released plug, m (tried at none, a quarter, a half and all of it).</input_port>
+      <input_port name="escape_max_width_m" type="double" default="0.1">Widest opening the way out tries, m.</input_port>
+      <input_port name="escape_side_step_m" type="double" default="0.02">Step of the moves across the fingers out from under the cable, m.</input_port>
+      <input_port name="escape_side_max_m" type="double" default="0.1">Longest move across the fingers either way, m.</input_port>
+      <input_port name="escape_margin_m" type="double" default="0.008">Clearance the way out keeps between the gripper and a seen cable point, m.</input_port>
+      <input_port name="escape_plug_margin_m" type="double" default="0.003">Clearance the way out keeps between the gripper and the plug, m.</input_port>
       <input_port name="release_grasp_force_n" type="double" default="5.0">Gripper force the plug is held with just before the release, N.</input_port>
-      <input_port name="release_width_m" type="double" default="0.10">Finger opening that lets go of the plug, m (wide: the cable's arc runs between the fingers).</input_port>
+      <input_port name="release_width_m" type="double" default="0.03">Finger opening that lets go of the plug, m (a little: wide, a finger swept the cable beside the housing aside).</input_port>
       <input_port name="ease_off_m" type="double" default="0.0005">Rise after the push before letting go, m (the fingers off the housing&apos;s top).</input_port>
       <input_port name="retreat_m" type="double" default="0.01">Withdrawal after a failed attempt, m.</input_port>
     </SubTree>

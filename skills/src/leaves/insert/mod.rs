@@ -23,7 +23,7 @@ use crate::ports::{PortSpec, PortType};
 use crate::{NodeCategory, NodeStatus};
 
 mod escape;
-pub use escape::{EscapeRule, PlanEscape, cable_departure, escape_along};
+pub use escape::{EscapePlan, EscapeSearch, PlanEscape, cable_departure, plan_escape, plug_points};
 
 /// A point of the cloud in B with its colour.
 pub(crate) type Coloured = (Point3<f64>, [u8; 3]);

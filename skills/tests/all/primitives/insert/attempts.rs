@@ -47,7 +47,7 @@ struct Socket {
 const SOCKET: Vector2<f64> = Vector2::new(0.40, 0.20);
 const STIFFNESS_N_PER_M: f64 = 1000.0;
 /// The shipped parameters' finger opening that lets go of the plug, m.
-const RELEASE_WIDTH_M: f64 = 0.10;
+const RELEASE_WIDTH_M: f64 = 0.03;
 
 /// What the hook shares with the pad's script.
 #[derive(Default)]
@@ -527,7 +527,8 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
     assert!(reached(&trace, &def, "deep enough", NodeStatus::Success));
     // Commands to the arm: position moves, the touch on the top face and the
     // rest on it (2 N down, z compliant), the descent and the spiral in force mode (2 N),
-    // halted by the latch, the push (3 N), halted once deep enough, the plug
+    // halted by the latch, the push (3 N, x and y compliant with no force),
+    // halted once deep enough, the plug
     // settling between the walls (1 N down, x and y compliant with no force),
     // then position moves: the ease off, out from under the cable, up.
     let modes = force_modes(&mock);
@@ -541,7 +542,7 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
             (2.0, z_only),
             (2.0, z_only),
             (2.0, z_only),
-            (3.0, z_only),
+            (3.0, xyz),
             (1.0, xyz)
         ]
     );

@@ -189,43 +189,96 @@ fn insert_lets_go_parks_looks_and_fails_without_a_plug_in_view() {
     );
 }
 
-/// Leaving the released plug: the fingers stay when the cable's arc runs
-/// between them (straight back along them, or not seen: under the gripper),
-/// move forward along their length when it crosses a finger's rear part, and
-/// back when it leaves sideways or ahead of the tips.
+/// The plug-down TCP over a socket at `socket`: T's x down, T's z (along the
+/// fingers) along B's +x, the tips `height_m` up.
+fn plug_down_tcp(socket: Vector2<f64>, height_m: f64) -> nalgebra::Isometry3<f64> {
+    let rot = nalgebra::UnitQuaternion::from_matrix(&nalgebra::Matrix3::from_columns(&[
+        -Vector3::z(),
+        Vector3::y(),
+        Vector3::x(),
+    ]));
+    nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(socket.x, socket.y, height_m),
+        rot,
+    )
+}
+
+/// Leaving the released plug: with no cable in view the opened fingers only
+/// lift (the plug runs between them); with the cable's arc over a finger's
+/// middle (as on bench seed 1) a straight lift would meet it, and the plan
+/// moves the fingers out from under it, clear of the arc and of the plug.
 #[test]
-fn the_escape_moves_the_fingers_along_their_length_out_from_under_the_cable() {
-    use cablebt_skills::leaves::insert::{EscapeRule, escape_along};
-    let rule = EscapeRule {
-        between_rad: 0.6,
-        across_rad: 1.3,
-        forward_m: 0.03,
-        back_m: 0.02,
+fn the_escape_moves_the_fingers_out_from_under_the_cable_and_clear_of_the_plug() {
+    use cablebt_core::spec;
+    use cablebt_skills::leaves::insert::{EscapeSearch, plan_escape, plug_points};
+    let socket = Pose2D {
+        x: 0.30,
+        y: 0.20,
+        yaw: 0.0,
     };
-    // The fingers point along +x (T's z): straight back is -x.
-    let along = Vector2::x();
-    let at = |deg: f64| {
-        let a = deg.to_radians();
-        escape_along(Some(Vector2::new(a.cos(), a.sin())), along, &rule)
+    let centre = Vector2::new(socket.x, socket.y);
+    let tcp = plug_down_tcp(centre, spec::connector::HEIGHT_M + 0.0105);
+    let search = EscapeSearch {
+        width_m: 0.03,
+        max_width_m: 0.03,
+        retract_m: 0.02,
+        side_step_m: 0.02,
+        side_max_m: 0.1,
+        margin_m: 0.008,
+        plug_margin_m: 0.003,
+        lift_m: 0.15,
     };
-    for (deg, want) in [
-        (180.0, 0.0),
-        (150.0, 0.0),
-        (-150.0, 0.0),
-        (130.0, 0.03),
-        (-120.0, 0.03),
-        (90.0, -0.02),
-        (-60.0, -0.02),
-        (0.0, -0.02),
-    ] {
-        let got = at(deg);
-        println!(
-            "cable toward {deg} deg: {:.0} mm along the fingers",
-            got * 1e3
-        );
-        assert!((got - want).abs() < 1e-12, "{deg} deg: {got}");
+    let plug = plug_points(&socket, 0.011, 0.002);
+    let moved = |p: &cablebt_skills::leaves::insert::EscapePlan| {
+        (p.aside.translation.vector - tcp.translation.vector).norm()
+    };
+    let free = plan_escape(&tcp, &[], &plug, &search);
+    println!(
+        "no cable: moved {:.1} mm, {} hits",
+        moved(&free) * 1e3,
+        free.hits
+    );
+    assert_eq!(free.hits, 0);
+    assert!(moved(&free) < 1e-9, "{free:?}");
+    // Straight up off the plug, then an arc back and over the +y finger's
+    // middle (the fingers run back along -x from the tips).
+    let dir = Vector2::new(-0.4, 0.9).normalize();
+    let mut arc = Vec::new();
+    for k in 0..12 {
+        arc.push(Point3::new(
+            socket.x,
+            socket.y,
+            0.048 + f64::from(k) * 0.002,
+        ));
     }
-    assert_eq!(escape_along(None, along, &rule), 0.0);
+    for k in 1..60 {
+        let d = f64::from(k) * 0.002;
+        let p = centre + dir * d;
+        arc.push(Point3::new(p.x, p.y, 0.072 - 2.0 * (d - 0.06).max(0.0)));
+    }
+    let straight = EscapeSearch {
+        retract_m: 0.0,
+        side_max_m: 0.0,
+        ..search
+    };
+    let stuck = plan_escape(&tcp, &arc, &plug, &straight);
+    println!(
+        "arc, lifting straight up: {} points within the margin",
+        stuck.hits
+    );
+    assert!(stuck.hits > 0, "{stuck:?}");
+    let out = plan_escape(&tcp, &arc, &plug, &search);
+    let d = out.aside.translation.vector - tcp.translation.vector;
+    println!(
+        "arc: back {:.1} mm, then ({:.1}, {:.1}) mm, {} hits, {} ways tried",
+        (out.back.translation.vector - tcp.translation.vector).norm() * 1e3,
+        d.x * 1e3,
+        d.y * 1e3,
+        out.hits,
+        out.tried
+    );
+    assert_eq!(out.hits, 0, "{out:?}");
+    assert!(d.z.abs() < 1e-12 && d.xy().norm() > 0.005, "{d:?}");
 }
 
 /// The cable's departure seen in a synthetic cloud: the white points above
