@@ -76,7 +76,10 @@
                     </ForceFailure>
                   </ReactiveFallback>
                 </ReactiveSequence>
-                <DepthReached name="jammed in the opening" reference="{top_pose}" depth_m="{in_opening_m}"/>
+                <Sequence name="jammed or not found: ease in">
+                  <SpiralForceSearch name="ease into the opening" force_n="{press_force_n}" max_radius_m="0" compliant_speed_m_per_s="{settle_speed_m_per_s}" duration_s="{ease_s}" compliant_xy="true"/>
+                  <DepthReached name="jammed in the opening" reference="{top_pose}" depth_m="{in_opening_m}"/>
+                </Sequence>
               </Fallback>
               <ReactiveFallback name="push in">
                 <DepthReached name="deep enough" reference="{top_pose}" depth_m="{insert_depth_m}"/>
@@ -289,6 +292,7 @@
       <input_port name="resample_radius_m" type="double" default="0.0015">Radius the start point is re-sampled in, m.</input_port>
       <input_port name="contact_force_n" type="double" default="0.5">Force along the cable that shows contact with the housing, N.</input_port>
       <input_port name="press_force_n" type="double" default="2.0">Downward force kept during the exploration, N.</input_port>
+      <input_port name="ease_s" type="double" default="0.5">How long a jammed (or unfound) plug is pressed with x and y compliant before its depth is checked, s.</input_port>
       <input_port name="jam_force_n" type="double" default="15.0">Wrist force that ends an exploration as jammed (the plug caught on the opening while the spiral moves it sideways), N: the attempt withdraws and re-samples instead of driving into the protective stop.</input_port>
       <input_port name="spiral_pitch_m" type="double" default="0.0005">Distance between the exploration spiral&apos;s turns, m.</input_port>
       <input_port name="spiral_radius_m" type="double" default="0.003">Radius the exploration spiral grows to, m.</input_port>
