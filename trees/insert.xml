@@ -19,7 +19,7 @@
       <GripperMoveTo name="let go of the cable" width_m="{open_width_m}"/>
       <MoveLine name="up off the cable" direction="0;0;1" distance_m="{lift_m}" speed_m_per_s="0.03"/>
       <MoveToPose name="clear of the camera" target="{park}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
-      <LocatePlug name="find the plug" fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" approach_height_m="{lift_m}" grasp="{plug_grasp}" above="{plug_above}"/>
+      <LocatePlug name="find the plug" fixture="{fixture}" grasp_pitch_rad="{grasp_pitch_rad}" grasp_depth_m="{grasp_depth_m}" grasp_back_m="{grasp_back_m}" approach_height_m="{lift_m}" grasp="{plug_grasp}" above="{plug_above}"/>
       <MoveToPose name="above the plug" target="{plug_above}" speed_m_per_s="0.08" angular_speed_rad_per_s="0.45"/>
       <MoveToPose name="down to the plug" target="{plug_grasp}" speed_m_per_s="0.02"/>
       <CloseUntilGripForce name="grasp the overmould" force_n="{grip_force_n}" grasp_force_n="{plug_grasp_force_n}"/>
@@ -153,6 +153,7 @@
       <input_port name="grasp_pitch_rad" type="double" default="0.17">Pitch of the grasp about T&apos;s y (the approach leaning toward the plug&apos;s tip), rad.</input_port>
       <input_port name="grasp_depth_m" type="double" default="0.0015">Depth of the overmould&apos;s centre inside the finger tips, m.</input_port>
       <input_port name="approach_height_m" type="double" default="0.05">TCP height above the grasp before descending, m.</input_port>
+      <input_port name="grasp_back_m" type="double" default="0">How far behind the overmould&apos;s centre, along the plug, the fingers grasp it, m.</input_port>
       <output_port name="grasp" type="Pose3">TCP pose of the grasp across the overmould.</output_port>
       <output_port name="above" type="Pose3">TCP pose above the grasp.</output_port>
     </Action>
@@ -283,6 +284,7 @@
       <input_port name="lift_m" type="double" default="0.05">Lift off the cable, and of the plug once grasped, m (also the approach height over it).</input_port>
       <input_port name="grasp_pitch_rad" type="double" default="0.17">Pitch of the plug&apos;s grasp about T&apos;s y (the approach leaning toward its tip; the wrist then rises off the board with the plug pointing down), rad.</input_port>
       <input_port name="grasp_depth_m" type="double" default="0.0015">Depth of the overmould&apos;s centre inside the finger tips at the grasp, m.</input_port>
+      <input_port name="grasp_back_m" type="double" default="0.003">How far behind the overmould&apos;s centre, along the plug, the fingers grasp it, m.</input_port>
       <input_port name="hover_m" type="double" default="0.02">Plug tip&apos;s height above the housing&apos;s top before descending, m.</input_port>
       <input_port name="descend_margin_m" type="double" default="0.015">How far below the housing&apos;s top the descent may go, m.</input_port>
       <input_port name="straight_in_m" type="double" default="0.006">Depth into the receptacle that shows the plug went straight in, m.</input_port>

@@ -221,6 +221,7 @@ impl Leaf for LocatePlug {
         let pitch: f64 = ctx.input("grasp_pitch_rad")?;
         let depth: f64 = ctx.input("grasp_depth_m")?;
         let above_z: f64 = ctx.input("approach_height_m")?;
+        let back: f64 = ctx.input("grasp_back_m")?;
         let pts = capture_in_board(ctx)?;
         let seen = match find_plug(&pts, &socket) {
             Ok(s) => s,
@@ -230,7 +231,10 @@ impl Leaf for LocatePlug {
             }
         };
         let yaw = seen.axis.y.atan2(seen.axis.x);
-        let grasp = plug_grasp(seen.overmould_centre, yaw, pitch, depth);
+        // Behind the overmould's centre by `back`: the plug's tip that much
+        // further below the fingers, so they stay off the housing's top with
+        // the shell all the way in.
+        let grasp = plug_grasp(seen.overmould_centre - seen.axis * back, yaw, pitch, depth);
         let mut above = grasp;
         above.translation.z = above_z;
         ctx.output("grasp", grasp)?;
@@ -443,6 +447,7 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
             f("grasp_pitch_rad", "0.17", "Pitch of the grasp about T's y (the approach leaning toward the plug's tip), rad."),
             f("grasp_depth_m", "0.0015", "Depth of the overmould's centre inside the finger tips, m."),
             f("approach_height_m", "0.05", "TCP height above the grasp before descending, m."),
+            f("grasp_back_m", "0", "How far behind the overmould's centre, along the plug, the fingers grasp it, m."),
             PortSpec::output("grasp", Pose3, "TCP pose of the grasp across the overmould."),
             PortSpec::output("above", Pose3, "TCP pose above the grasp."),
         ],
