@@ -48,6 +48,8 @@ const SOCKET: Vector2<f64> = Vector2::new(0.40, 0.20);
 const STIFFNESS_N_PER_M: f64 = 1000.0;
 /// The shipped parameters' finger opening that lets go of the plug, m.
 const RELEASE_WIDTH_M: f64 = 0.03;
+/// trees/params.toml's `escape_max_width_m`.
+const ESCAPE_MAX_WIDTH_M: f64 = 0.1;
 
 /// What the hook shares with the pad's script.
 #[derive(Default)]
@@ -328,17 +330,22 @@ fn insert_resamples_the_start_up_to_max_attempts_then_fails() {
     let reason = tree.failure_reason().unwrap_or_default();
     assert!(
         reason.contains("attempts, re-sampling the start")
-            && reason.contains("gave up after 4 attempts"),
+            && reason.contains("gave up after 6 attempts"),
         "{reason}"
     );
     let trace = tree.drain_trace();
     assert_eq!(
         count_reached(&trace, &def, "retreat", NodeStatus::Success),
-        4
+        6
+    );
+    // Each unfound opening is pressed x/y-compliant before the depth check.
+    assert_eq!(
+        count_reached(&trace, &def, "ease into the opening", NodeStatus::Success),
+        6
     );
     assert!(!reached(&trace, &def, "withdraw", NodeStatus::Success));
     let starts = starts(&mock, &trace, &def);
-    assert_eq!(starts.len(), 4, "{starts:?}");
+    assert_eq!(starts.len(), 6, "{starts:?}");
     // The first start is the centre itself: the plug's tip 2 cm over the
     // opening's nominal centre, pointing down.
     let above = starts[0];
@@ -363,8 +370,8 @@ fn insert_resamples_the_start_up_to_max_attempts_then_fails() {
         );
     }
     assert!(offsets[0].norm() < 1e-9, "the centre first");
-    for i in 0..4 {
-        for j in i + 1..4 {
+    for i in 0..6 {
+        for j in i + 1..6 {
             assert!(
                 (offsets[i] - offsets[j]).norm() > 1e-5,
                 "starts {i} and {j} coincide"
@@ -373,22 +380,26 @@ fn insert_resamples_the_start_up_to_max_attempts_then_fails() {
     }
     // The tip first touched the housing's top face beside the opening and
     // rested on it (the face's height in the tool), then each attempt descended onto the housing
-    // and explored, all in force mode.
+    // and explored (2 N down, z compliant), then eased (2 N down, x and y
+    // compliant with no force), all in force mode.
     let modes = force_modes(&mock);
-    assert_eq!(modes.len(), 2 + 8, "{modes:?}");
+    println!("force modes {modes:?}");
+    assert_eq!(modes.len(), 2 + 6 * 3, "{modes:?}");
     assert!(reached(
         &trace,
         &def,
         "the tip on the top face",
         NodeStatus::Success
     ));
-    assert!(
-        modes
-            .iter()
-            .all(|(f, sel)| (*f - 2.0).abs() < 1e-9
-                && *sel == [false, false, true, false, false, false]),
-        "{modes:?}"
-    );
+    let z_only = [false, false, true, false, false, false];
+    let xyz = [true, true, true, false, false, false];
+    for (i, (f, sel)) in modes.iter().enumerate() {
+        let eased = i >= 2 && (i - 2) % 3 == 2;
+        assert!(
+            (*f - 2.0).abs() < 1e-9 && *sel == if eased { xyz } else { z_only },
+            "mode {i}: {modes:?}"
+        );
+    }
     // 12 s at 4 mm/s on a 0.5 mm pitch reaches 2.76 mm of the 3 mm allowed.
     for s in activations(&mock, &trace, &def, "spiral keeping the normal force") {
         let c = s[0].translation.vector;
@@ -527,7 +538,7 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
     assert!(reached(&trace, &def, "deep enough", NodeStatus::Success));
     // Commands to the arm: position moves, the touch on the top face and the
     // rest on it (2 N down, z compliant), the descent and the spiral in force mode (2 N),
-    // halted by the latch, the push (3 N, x and y compliant with no force),
+    // halted by the latch, the push (5 N, x and y compliant with no force),
     // halted once deep enough, the plug
     // settling between the walls (1 N down, x and y compliant with no force),
     // then position moves: the ease off, out from under the cable, up.
@@ -542,7 +553,7 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
             (2.0, z_only),
             (2.0, z_only),
             (2.0, z_only),
-            (3.0, xyz),
+            (5.0, xyz),
             (1.0, xyz)
         ]
     );
@@ -604,13 +615,23 @@ fn insert_latches_the_force_drop_and_torque_then_pushes_in() {
         })
         .collect();
     assert_eq!(grasps, vec![30.0, 5.0], "{g:?}");
-    assert!(
-        matches!(g.last(), Some(GripperCommand::MoveTo { width_m, .. }) | Some(GripperCommand::Release { width_m, .. }) if (*width_m - RELEASE_WIDTH_M).abs() < 1e-9),
-        "{g:?}"
-    );
+    // Let go of the plug a little; the camera sees nothing of the cable near
+    // the plug (none in this cloud), so it is taken as hidden behind the
+    // gripper and the fingers open wide for it to run between them.
+    let widths: Vec<f64> =
+        g.iter()
+            .filter_map(|c| match c {
+                GripperCommand::MoveTo { width_m, .. }
+                | GripperCommand::Release { width_m, .. } => Some(*width_m),
+                _ => None,
+            })
+            .collect();
+    assert_eq!(widths.len(), 3, "{g:?}");
+    assert!((widths[1] - RELEASE_WIDTH_M).abs() < 1e-9, "{g:?}");
+    assert!((widths[2] - ESCAPE_MAX_WIDTH_M).abs() < 1e-9, "{g:?}");
     // The tip was down the receptacle when the fingers let go (the TCP eased
-    // off by 0.5 mm); the camera sees no cable in this cloud, so it is under
-    // the gripper, between the fingers: no move along them; then up.
+    // off by 0.2 mm); with the fingers wide no move along or across them;
+    // then up.
     let eased = activations(&mock, &trace, &def, "ease off the push")[0]
         .last()
         .copied()
