@@ -91,6 +91,11 @@ struct RtNode {
     status: NodeStatus,
     /// The tick this node was last ticked in.
     ticked: u64,
+    /// A native node re-entered this tick after it had finished: it shows as
+    /// Running only if it is still running when the tick ends, so a decorator
+    /// over a condition that a reactive parent re-ticks every tick records no
+    /// Success -> Running -> Success each tick.
+    entered_again: bool,
     ports: Vec<PortBinding>,
     exec: Exec,
     /// When this node last failed (a counter over the run), and why.
@@ -161,13 +166,19 @@ impl Runtime {
     fn call(&mut self, call: NodeCall) -> NodeStatus {
         match call {
             NodeCall::Enter(id) => {
-                self.nodes[id as usize].ticked = self.tick;
-                self.set_status(id, NodeStatus::Running, None);
+                let node = &mut self.nodes[id as usize];
+                node.ticked = self.tick;
+                if node.status.is_done() {
+                    node.entered_again = true;
+                } else {
+                    self.set_status(id, NodeStatus::Running, None);
+                }
                 // The probe itself succeeds so the wrapping Sequence goes on.
                 NodeStatus::Success
             }
             NodeCall::Exit(id, ok) => {
                 self.nodes[id as usize].ticked = self.tick;
+                self.nodes[id as usize].entered_again = false;
                 let s = if ok {
                     NodeStatus::Success
                 } else {
@@ -501,6 +512,11 @@ impl Runtime {
     /// After a tick: halts whatever is still Running but no longer live.
     fn sweep(&mut self) {
         let n = self.nodes.len();
+        for i in 0..n {
+            if std::mem::take(&mut self.nodes[i].entered_again) {
+                self.set_status(i as NodeId, NodeStatus::Running, None);
+            }
+        }
         for i in (1..n).rev() {
             if self.nodes[i].ticked == self.tick
                 && let Some(p) = self.nodes[i].parent
@@ -804,6 +820,7 @@ impl Tree {
                 name: info.name.clone(),
                 status: NodeStatus::Idle,
                 ticked: 0,
+                entered_again: false,
                 ports,
                 exec,
                 fail_seq: 0,

@@ -451,3 +451,31 @@ fn tree_is_send() {
     fn send<T: Send>() {}
     send::<Tree>();
 }
+
+/// An Inverter over a condition that a ReactiveSequence re-ticks every tick
+/// records its first Success and nothing more while the condition holds its
+/// value (not a Success -> Running -> Success every tick, which flooded the
+/// traces of `cablebt run --verbose`); it still records the change when the
+/// condition turns.
+#[test]
+fn a_reticked_inverter_over_a_condition_records_only_its_changes() {
+    let (mut tree, script, def) = scripted_tree(
+        r#"<ReactiveSequence><Inverter name="not stopped"><Cond flag="stop"/></Inverter><Act id="work" name="work" script="R"/></ReactiveSequence>"#,
+    );
+    script.set("stop", false);
+    assert_eq!(tick_n(&mut tree, 5, 0.01), vec![Running; 5]);
+    let inverter = id_of(&def, "not stopped");
+    let changes = |trace: &[cablebt_skills::TraceEvent]| -> Vec<(NodeStatus, NodeStatus)> {
+        trace
+            .iter()
+            .filter(|e| e.node_id == inverter)
+            .map(|e| (e.previous, e.status))
+            .collect()
+    };
+    let seen = changes(&tree.drain_trace());
+    println!("inverter over 5 ticks: {seen:?}");
+    assert_eq!(seen, vec![(Idle, Running), (Running, Success)]);
+    script.set("stop", true);
+    assert_eq!(tick_n(&mut tree, 1, 0.01), vec![Failure]);
+    assert_eq!(changes(&tree.drain_trace()), vec![(Success, Failure)]);
+}
