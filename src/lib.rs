@@ -60,5 +60,5 @@ mod watchdog;
 pub use config::{Backend, ControlConfig, ServerConfig};
 pub use error::{ApiError, ErrorKind};
 pub use service::{
-    CELL_BUSY_REASON, ERROR_DOMAIN, MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES, status_of,
+    CELL_BUSY_REASON, ERROR_DOMAIN, MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES, WATCH_BUFFER, status_of,
 };

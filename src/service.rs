@@ -16,7 +16,7 @@ use crate::execution::{Cell, Execution};
 
 /// Events buffered for one watcher before it must read (it then waits; the
 /// control loop does not).
-const WATCH_BUFFER: usize = 256;
+pub const WATCH_BUFFER: usize = 256;
 
 /// The largest request this service decodes, bytes: a task of the longest
 /// route (`cablebt_core::MAX_ROUTE_FIXTURES`) is a few kilobytes.

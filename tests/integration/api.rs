@@ -544,8 +544,9 @@ async fn unknown_executions_are_not_found_and_skills_are_listed() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_watcher_that_does_not_read_never_holds_up_the_loop() {
-    // The tactile trees on the scripted mock: over a thousand events before
-    // the run ends (at the first pivot, whose peg the mock never lets it feel).
+    // The tactile trees on the scripted mock: several times a watcher's
+    // buffer of events before the run ends (at the first pivot, whose peg the
+    // mock never lets it feel).
     let server = TestServer::start().await;
     let mut client = server.client().await;
     let id = client
@@ -588,9 +589,10 @@ async fn a_watcher_that_does_not_read_never_holds_up_the_loop() {
         .await
         .expect("the run never ended while a watcher stalled");
     assert!(
-        execution.event_count > 1000,
-        "only {} events",
-        execution.event_count
+        execution.event_count > 3 * cablebt::WATCH_BUFFER as u64,
+        "only {} events, against a watcher's buffer of {}",
+        execution.event_count,
+        cablebt::WATCH_BUFFER
     );
 
     // The stalled watcher then gets every event, in order, from the log.
