@@ -512,11 +512,6 @@ impl Runtime {
     /// After a tick: halts whatever is still Running but no longer live.
     fn sweep(&mut self) {
         let n = self.nodes.len();
-        for i in 0..n {
-            if std::mem::take(&mut self.nodes[i].entered_again) {
-                self.set_status(i as NodeId, NodeStatus::Running, None);
-            }
-        }
         for i in (1..n).rev() {
             if self.nodes[i].ticked == self.tick
                 && let Some(p) = self.nodes[i].parent
@@ -528,6 +523,10 @@ impl Runtime {
         let mut live = vec![false; n];
         let mut stale = Vec::new();
         for i in 0..n {
+            // Re-entered this tick and not finished in it: running after all.
+            if std::mem::take(&mut self.nodes[i].entered_again) {
+                self.set_status(i as NodeId, NodeStatus::Running, None);
+            }
             let node = &self.nodes[i];
             let parent_live = node.parent.is_none_or(|p| live[p as usize]);
             live[i] = node.status == NodeStatus::Running && node.ticked == self.tick && parent_live;

@@ -80,12 +80,7 @@ impl Leaf for GripperGrasp {
     }
 
     fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
-        if let Some(op) = self.op.take() {
-            op.cancel();
-        }
-        if let Err(e) = ctx.rig.gripper.stop() {
-            tracing::warn!(node = ctx.node_id, error = %e, "gripper stop failed");
-        }
+        crate::leaves::gripper::stop_gripper(ctx, self.op.take());
     }
 }
 

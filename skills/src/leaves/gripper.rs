@@ -12,7 +12,9 @@ use crate::library::{NodeLibrary, NodeSpec};
 use crate::ports::{PortSpec, PortType};
 use crate::{NodeCategory, NodeStatus};
 
-fn stop_gripper(ctx: &LeafCtx<'_>, op: Option<Operation>) {
+/// Cancels the leaf's gripper operation, if any, and stops the fingers (a
+/// failed stop is logged: a halt cannot fail).
+pub(crate) fn stop_gripper(ctx: &LeafCtx<'_>, op: Option<Operation>) {
     if let Some(op) = op {
         op.cancel();
     }

@@ -7,7 +7,7 @@ use cablebt_hw::{ArmCall, Device, GripperCall, HwError, TactileState};
 use cablebt_skills::{NodeLibrary, NodeStatus, PortValue, Tree, TreeLibrary};
 use nalgebra::{Vector2, Vector3};
 
-use crate::harness::{arm_calls, gripper_calls, run, streamed_in_board, tick_n};
+use crate::harness::{arm_calls, gripper_calls, gripper_commands, run, streamed_in_board, tick_n};
 
 /// A tree of `body` with the standard leaves on `mock`.
 pub fn leaf_tree(mock: &MockRig, body: &str) -> Tree {
@@ -405,12 +405,7 @@ fn open_until_grip_force_releases_until_the_grip_is_light() {
     let mock = fading_grip_mock();
     let mut tree = leaf_tree(&mock, r#"<OpenUntilGripForce force_n="0.3"/>"#);
     assert_eq!(run(&mock, &mut tree, 0.004, 5.0).0, NodeStatus::Success);
-    let cmds: Vec<GripperCommand> = mock
-        .gripper
-        .commands()
-        .into_iter()
-        .map(|c| c.command)
-        .collect();
+    let cmds = gripper_commands(&mock);
     assert!(
         matches!(cmds[..], [GripperCommand::Release { width_m, .. }, GripperCommand::Stop] if (width_m - 0.03).abs() < 1e-12),
         "{cmds:?}"
@@ -463,12 +458,7 @@ fn open_until_grip_force_opens_beyond_the_release_when_asked() {
         r#"<OpenUntilGripForce force_n="0.3" beyond_m="0.0005"/>"#,
     );
     assert_eq!(run(&mock, &mut tree, 0.004, 5.0).0, NodeStatus::Success);
-    let cmds: Vec<GripperCommand> = mock
-        .gripper
-        .commands()
-        .into_iter()
-        .map(|c| c.command)
-        .collect();
+    let cmds = gripper_commands(&mock);
     let stopped_at = match cmds[..] {
         [
             GripperCommand::Release { .. },
