@@ -34,7 +34,9 @@ impl Referee {
         let mut k = 0;
         let n_seg = nodes.len().saturating_sub(1);
         while k < n_seg {
-            if segment_distance_to_origin(nodes[k].xy(), nodes[k + 1].xy()) > zone {
+            // (Written so a distance that is not a number counts as outside:
+            // the pass below then always advances.)
+            if !(segment_distance_to_origin(nodes[k].xy(), nodes[k + 1].xy()) <= zone) {
                 k += 1;
                 continue;
             }

@@ -102,6 +102,29 @@ fn pivot_fails_a_cable_passing_by_without_wrapping() {
 }
 
 #[test]
+fn pivot_measure_survives_a_diverged_cable() {
+    // A simulation that diverged leaves nodes that are not numbers: the wrap
+    // is measured over the rest (here none near the peg), no panic, no hang.
+    let f = setup();
+    let c = pivot_centre(&f, P1);
+    let mut line: Vec<Point3<f64>> = (0..60)
+        .map(|k| Point3::new(c.x - 0.06 + 0.002 * f64::from(k), c.y - 0.009, 0.002))
+        .collect();
+    for p in &mut line[..40] {
+        *p = Point3::new(f64::NAN, f64::NAN, f64::NAN);
+    }
+    let v = f
+        .referee
+        .judge_operation(
+            &pivot_goal(WrapDirection::Ccw, 30.0),
+            &snapshot(Vec::new(), plug_of(&f), 0.0),
+            &[snapshot(line, plug_of(&f), 1.0)],
+        )
+        .unwrap();
+    assert!(!v.success, "{v:?}");
+}
+
+#[test]
 fn pivot_over_the_cap_is_not_a_wrap_and_is_a_snag() {
     let f = setup();
     let c = pivot_centre(&f, P1);
