@@ -34,9 +34,10 @@ impl Referee {
         let mut k = 0;
         let n_seg = nodes.len().saturating_sub(1);
         while k < n_seg {
-            // (Written so a distance that is not a number counts as outside:
-            // the pass below then always advances.)
-            if !(segment_distance_to_origin(nodes[k].xy(), nodes[k + 1].xy()) <= zone) {
+            // A distance that is not a number (a diverged simulation) counts
+            // as outside, so the pass below always advances.
+            let d = segment_distance_to_origin(nodes[k].xy(), nodes[k + 1].xy());
+            if d.is_nan() || d > zone {
                 k += 1;
                 continue;
             }
