@@ -30,6 +30,22 @@ pub struct Clearance {
 /// [`spec::referee::FINGER_CLEARANCE_M`] from the cable's surface and from the
 /// plug's shell and overmould (a finger holding the plug touches it).
 pub fn fingers_clear(snapshot: &WorldSnapshot) -> Clearance {
+    let nodes = &snapshot.cable_centreline_in_board_m;
+    let diverged = nodes
+        .iter()
+        .filter(|p| !p.coords.iter().all(|v| v.is_finite()))
+        .count();
+    if diverged > 0 {
+        return Clearance {
+            clear: false,
+            gap_m: f64::NAN,
+            detail: format!(
+                "the simulated cable diverged: {diverged} of {} nodes are not numbers at t = {:.2} s",
+                nodes.len(),
+                snapshot.time_s
+            ),
+        };
+    }
     let gap_m = finger_gap_m(snapshot);
     let need = spec::referee::FINGER_CLEARANCE_M;
     if let Some(s) = snapshot.grasped_arc_length_m {

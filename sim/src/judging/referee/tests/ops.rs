@@ -102,26 +102,29 @@ fn pivot_fails_a_cable_passing_by_without_wrapping() {
 }
 
 #[test]
-fn pivot_measure_survives_a_diverged_cable() {
-    // A simulation that diverged leaves nodes that are not numbers: the wrap
-    // is measured over the rest (here none near the peg), no panic, no hang.
+fn a_diverged_cable_is_not_judged_and_its_wrap_is_measured_over_the_rest() {
+    // A simulation that diverged leaves nodes that are not numbers. The wrap
+    // is measured over the rest (no panic, no endless loop), and the state
+    // is not judged, saying why.
     let f = setup();
     let c = pivot_centre(&f, P1);
-    let mut line: Vec<Point3<f64>> = (0..60)
-        .map(|k| Point3::new(c.x - 0.06 + 0.002 * f64::from(k), c.y - 0.009, 0.002))
-        .collect();
-    for p in &mut line[..40] {
-        *p = Point3::new(f64::NAN, f64::NAN, f64::NAN);
+    let nan = Point3::new(f64::NAN, f64::NAN, f64::NAN);
+    let wrap = wrap_path(c, -PI / 2.0, PI / 2.0, 0.008, 0.002);
+    let mut head = vec![nan; 20];
+    head.extend(wrap.iter().copied());
+    let mut tail = wrap;
+    tail.extend(std::iter::repeat_n(nan, 20));
+    for line in [head, tail] {
+        let after = snapshot(line, plug_of(&f), 1.0);
+        let turn = f.referee.wrap(P1, &after).turn_rad;
+        assert!((turn - PI / 2.0).abs() < 0.02, "turn {turn}");
+        let before = snapshot(Vec::new(), plug_of(&f), 0.0);
+        let goal = pivot_goal(WrapDirection::Ccw, 90.0);
+        let v = f.referee.judge_operation(&goal, &before, &[after]).unwrap();
+        assert!(!v.success, "{v:?}");
+        let why = v.not_judged.unwrap_or_default();
+        assert!(why.contains("diverged: 20 of"), "{why}");
     }
-    let v = f
-        .referee
-        .judge_operation(
-            &pivot_goal(WrapDirection::Ccw, 30.0),
-            &snapshot(Vec::new(), plug_of(&f), 0.0),
-            &[snapshot(line, plug_of(&f), 1.0)],
-        )
-        .unwrap();
-    assert!(!v.success, "{v:?}");
 }
 
 #[test]
