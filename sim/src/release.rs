@@ -18,12 +18,16 @@ use cablebt_hw::{ArmMode, HwError, OpState, Rig};
 const TICK_S: f64 = 0.002;
 /// Longest wait for the fingers to open, s.
 const OPEN_TIMEOUT_S: f64 = 3.0;
+/// Protective stops reset while backing out of a contact before giving up.
+const MAX_BACKOUT_RESETS: usize = 3;
 
 /// What the release did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReleaseReport {
     /// The opening the fingers reached, m.
     pub opened_to_m: f64,
+    /// How far the TCP backed out of a contact before the lift, m.
+    pub backed_out_m: f64,
     /// How far the TCP was lifted, m (less than asked when the arm stopped).
     pub lifted_m: f64,
     /// The clock when the world had settled, s.
@@ -33,7 +37,8 @@ pub struct ReleaseReport {
 }
 
 /// Opens the fingers [`spec::referee::RELEASE_OPENING_M`] wider than they
-/// are, lifts the TCP by
+/// are, backs out of a contact that presses the tool sideways (`back_out`),
+/// lifts the TCP by
 /// [`spec::referee::RELEASE_LIFT_M`] straight up, and lets the world settle
 /// for [`spec::referee::RELEASE_SETTLE_S`]. A protective stop is reset first;
 /// a lift the arm refuses ends early (noted). Errors only when the clock or
@@ -79,6 +84,7 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
         Err(e) => notes.push(format!("opening the fingers: {e}")),
     }
     let opened_to_m = rig.gripper.state()?.width_m;
+    let backed_out_m = back_out(rig, &mut notes)?;
 
     // Lift straight up (R's z is B's z). A protective stop on the way is reset
     // once (the arm backs out of a contact it is commanded away from).
@@ -117,10 +123,66 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
     rig.clock.advance_to(settle_until)?;
     Ok(ReleaseReport {
         opened_to_m,
+        backed_out_m,
         lifted_m,
         settled_at_s: rig.clock.now_s(),
         notes,
     })
+}
+
+/// Backs the TCP out of a rigid contact: while the horizontal force the
+/// environment exerts on the tool exceeds
+/// [`spec::referee::RELEASE_BACKOUT_FORCE_N`], moves along it (away from what
+/// it presses on), at most [`spec::referee::RELEASE_BACKOUT_MAX_M`]. A finger
+/// left pressed into a fixture's side by a protective stop otherwise trips the
+/// stop again as soon as the lift starts, and the fingers stay on the cable
+/// (board4, every trial). Returns how far it moved, m.
+fn back_out(rig: &Rig, notes: &mut Vec<String>) -> Result<f64, HwError> {
+    let horizontal = |rig: &Rig| -> Result<Vector3<f64>, HwError> {
+        let f = rig.arm.state()?.tcp_wrench_in_base.force_n;
+        Ok(Vector3::new(f.x, f.y, 0.0))
+    };
+    let threshold = spec::referee::RELEASE_BACKOUT_FORCE_N;
+    let pushed = horizontal(rig)?;
+    if pushed.norm() <= threshold {
+        return Ok(0.0);
+    }
+    let away = pushed.normalize();
+    let start = rig.arm.state()?.tcp_in_base;
+    let step = spec::referee::RELEASE_BACKOUT_SPEED_M_PER_S * TICK_S;
+    let mut moved = 0.0;
+    let mut resets = 0;
+    while moved < spec::referee::RELEASE_BACKOUT_MAX_M && horizontal(rig)?.norm() > threshold {
+        // Holding still in the contact (while the fingers opened) trips the
+        // stop again; moving away from it does not.
+        if rig.arm.state()?.mode == ArmMode::ProtectiveStop {
+            if resets == MAX_BACKOUT_RESETS {
+                notes.push(format!(
+                    "backing out stopped after {:.1} mm: the stop tripped {resets} times",
+                    moved * 1e3
+                ));
+                return Ok(moved);
+            }
+            rig.arm.reset_protective_stop()?;
+            resets += 1;
+        }
+        moved += step;
+        let target = Translation3::from(away * moved) * start;
+        if let Err(e) = rig.arm.stream_pose(&target) {
+            notes.push(format!(
+                "backing out stopped after {:.1} mm: {e}",
+                moved * 1e3
+            ));
+            return Ok(moved - step);
+        }
+        tick(rig)?;
+    }
+    notes.push(format!(
+        "backed {:.1} mm out of a contact pressing the tool with {:.0} N",
+        moved * 1e3,
+        pushed.norm()
+    ));
+    Ok(moved)
 }
 
 fn tick(rig: &Rig) -> Result<(), HwError> {

@@ -258,3 +258,66 @@ fn a_grasped_cable_is_judged_only_after_the_runners_release() {
     assert!(max_gap <= 0.1 + 1e-9, "a gap of {max_gap} s in the history");
     assert!(s.iter().all(|x| x.pad_contact.points.is_empty()));
 }
+
+/// A finger driven sideways into the START clamp until the arm stops
+/// protectively: the runner's release backs the tool out of the contact
+/// before lifting, so the lift is not stopped again and the state can be
+/// judged (before, the lift tripped the stop at once and the fingers stayed
+/// on the cable: board4, every trial).
+#[test]
+fn the_release_backs_out_of_a_fixture_a_stop_left_the_fingers_pressed_into() {
+    let scenario = Scenario::draw(&reference_task(), 5);
+    let cell = SimCell::new(scenario.clone());
+    let rig = cell.rig_without_touch();
+    let start = scenario
+        .fixtures
+        .iter()
+        .find(|f| f.kind == FixtureType::Start)
+        .expect("a START");
+    let pose = start.actual_pose;
+    let along = Vector3::new(pose.yaw.cos(), pose.yaw.sin(), 0.0);
+    let face = Vector3::new(pose.x, pose.y, 0.0) + along * 0.020;
+    let half_finger = 0.5 * spec::gripper_geometry::FINGER_SIZE_M[0];
+    // Fingers nearly closed, T's x along the clamp's axis, tips 12 mm up, the
+    // near finger end 5 mm from the clamp's +x face.
+    let close = rig.gripper.move_to(0.008, 0.2).unwrap();
+    while !close.poll().is_done() {
+        let t = rig.clock.now_s() + 0.002;
+        rig.clock.advance_to(t).unwrap();
+    }
+    let off = face + along * (half_finger + 0.005);
+    move_to(
+        &rig,
+        &down_at(off + Vector3::new(0.0, 0.0, 0.06), pose.yaw),
+        0.1,
+        5.0,
+    );
+    move_to(
+        &rig,
+        &down_at(off + Vector3::new(0.0, 0.0, 0.012), pose.yaw),
+        0.05,
+        3.0,
+    );
+    // Into the clamp at 10 mm/s until the arm stops.
+    let base = base_from_board();
+    let mut tcp = base.inverse() * rig.arm.state().unwrap().tcp_in_base;
+    let mut stopped = false;
+    for _ in 0..2000 {
+        tcp.translation.vector -= along * (0.01 * 0.002);
+        if rig.arm.stream_pose(&(base * tcp)).is_err() {
+            stopped = true;
+            break;
+        }
+        let t = rig.clock.now_s() + 0.002;
+        rig.clock.advance_to(t).unwrap();
+    }
+    assert!(stopped, "the arm never stopped against the clamp");
+    let report = release_and_clear(&cablebt_hw::limits::limit_rig(rig.clone())).unwrap();
+    println!("release: {report:?}");
+    assert!(report.backed_out_m > 0.0, "{report:?}");
+    assert!(report.backed_out_m <= spec::referee::RELEASE_BACKOUT_MAX_M + 1e-9);
+    assert!(
+        (report.lifted_m - spec::referee::RELEASE_LIFT_M).abs() < 1e-6,
+        "{report:?}"
+    );
+}
