@@ -395,6 +395,10 @@ pub mod referee {
     pub const RELEASE_LIFT_M: f64 = 0.08;
     /// ... at this speed, m/s, ...
     pub const RELEASE_LIFT_SPEED_M_PER_S: f64 = 0.05;
+    /// ... and, lifted clear of every fixture, the fingers open to this width
+    /// (a cable caught between them or draped on one, drawn up with the lift,
+    /// falls free), m, ...
+    pub const RELEASE_WIDE_OPENING_M: f64 = 0.05;
     /// ... and the world is left to settle this long before it is judged, s.
     pub const RELEASE_SETTLE_S: f64 = 1.0;
     /// Mode D rather than B when the cable's closest approach to a fixture that

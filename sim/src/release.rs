@@ -62,27 +62,7 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
     // Open the fingers a little; the arm keeps its last target.
     let width = rig.gripper.state()?.width_m;
     let target = (width + spec::referee::RELEASE_OPENING_M).min(spec::gripper::MAX_WIDTH_M);
-    let started = rig.clock.now_s();
-    match rig
-        .gripper
-        .release(target, spec::referee::RELEASE_OPENING_SPEED_M_PER_S)
-    {
-        Ok(op) => {
-            while !op.poll().is_done() && rig.clock.now_s() - started < OPEN_TIMEOUT_S {
-                tick(rig)?;
-            }
-            match op.poll() {
-                OpState::Succeeded => {}
-                OpState::Running => {
-                    notes.push(format!(
-                        "the fingers did not open within {OPEN_TIMEOUT_S} s"
-                    ));
-                }
-                other => notes.push(format!("opening the fingers: {other:?}")),
-            }
-        }
-        Err(e) => notes.push(format!("opening the fingers: {e}")),
-    }
+    open_to(rig, target, "opening the fingers", &mut notes)?;
     let opened_to_m = rig.gripper.state()?.width_m;
     let backed_out_m = back_out(rig, &mut notes)?;
 
@@ -116,6 +96,17 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
         lifted_m = dz;
         tick(rig)?;
         k += 1;
+    }
+
+    // Lifted clear of the fixtures (the tallest stands 40 mm), open wide: a
+    // cable the lift drew up between the fingers or on one of them falls free.
+    if lifted_m >= spec::referee::RELEASE_LIFT_M - 1e-9 {
+        open_to(
+            rig,
+            spec::referee::RELEASE_WIDE_OPENING_M,
+            "opening wide",
+            &mut notes,
+        )?;
     }
 
     // Settle.
@@ -183,6 +174,33 @@ fn back_out(rig: &Rig, notes: &mut Vec<String>) -> Result<f64, HwError> {
         pushed.norm()
     ));
     Ok(moved)
+}
+
+/// Opens the fingers to `width_m` (never narrower than they are), waiting at
+/// most [`OPEN_TIMEOUT_S`]; what did not go as planned is noted under `what`.
+fn open_to(rig: &Rig, width_m: f64, what: &str, notes: &mut Vec<String>) -> Result<(), HwError> {
+    let width = rig.gripper.state()?.width_m;
+    let target = width_m.max(width).min(spec::gripper::MAX_WIDTH_M);
+    let started = rig.clock.now_s();
+    match rig
+        .gripper
+        .release(target, spec::referee::RELEASE_OPENING_SPEED_M_PER_S)
+    {
+        Ok(op) => {
+            while !op.poll().is_done() && rig.clock.now_s() - started < OPEN_TIMEOUT_S {
+                tick(rig)?;
+            }
+            match op.poll() {
+                OpState::Succeeded => {}
+                OpState::Running => {
+                    notes.push(format!("{what}: not open within {OPEN_TIMEOUT_S} s"));
+                }
+                other => notes.push(format!("{what}: {other:?}")),
+            }
+        }
+        Err(e) => notes.push(format!("{what}: {e}")),
+    }
+    Ok(())
 }
 
 fn tick(rig: &Rig) -> Result<(), HwError> {

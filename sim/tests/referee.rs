@@ -320,4 +320,10 @@ fn the_release_backs_out_of_a_fixture_a_stop_left_the_fingers_pressed_into() {
         (report.lifted_m - spec::referee::RELEASE_LIFT_M).abs() < 1e-6,
         "{report:?}"
     );
+    // Lifted clear, the fingers open wide.
+    let width = rig.gripper.state().unwrap().width_m;
+    assert!(
+        width >= spec::referee::RELEASE_WIDE_OPENING_M - 1e-4,
+        "{width}"
+    );
 }
