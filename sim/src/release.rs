@@ -39,7 +39,8 @@ pub struct ReleaseReport {
 /// Opens the fingers [`spec::referee::RELEASE_OPENING_M`] wider than they
 /// are, backs out of a contact that presses the tool sideways (`back_out`),
 /// lifts the TCP by
-/// [`spec::referee::RELEASE_LIFT_M`] straight up, and lets the world settle
+/// [`spec::referee::RELEASE_LIFT_M`] straight up, opens the fingers to
+/// [`spec::referee::RELEASE_WIDE_OPENING_M`] once lifted, and lets the world settle
 /// for [`spec::referee::RELEASE_SETTLE_S`]. A protective stop is reset first;
 /// a lift the arm refuses ends early (noted). Errors only when the clock or
 /// the devices cannot be read.
@@ -60,9 +61,8 @@ pub fn release_and_clear(rig: &Rig) -> Result<ReleaseReport, HwError> {
     }
 
     // Open the fingers a little; the arm keeps its last target.
-    let width = rig.gripper.state()?.width_m;
-    let target = (width + spec::referee::RELEASE_OPENING_M).min(spec::gripper::MAX_WIDTH_M);
-    open_to(rig, target, "opening the fingers", &mut notes)?;
+    let wider = rig.gripper.state()?.width_m + spec::referee::RELEASE_OPENING_M;
+    open_to(rig, wider, "opening the fingers", &mut notes)?;
     let opened_to_m = rig.gripper.state()?.width_m;
     let backed_out_m = back_out(rig, &mut notes)?;
 

@@ -133,6 +133,18 @@ impl Streamer {
     }
 }
 
+/// Returns a motion leaf's status, forgetting its run once it is no longer
+/// running (done, failed or in error), so the next tick starts afresh.
+pub(super) fn ended<T>(
+    run: &mut Option<T>,
+    out: Result<NodeStatus, LeafError>,
+) -> Result<NodeStatus, LeafError> {
+    if !matches!(out, Ok(NodeStatus::Running)) {
+        *run = None;
+    }
+    out
+}
+
 pub(super) fn stop_arm(ctx: &mut LeafCtx<'_>) {
     ctx.stop_arm();
 }
@@ -190,10 +202,7 @@ impl Leaf for MoveToPose {
         let tol: f64 = ctx.input("tolerance_m")?;
         let settle: f64 = ctx.input("settle_timeout_s")?;
         let out = s.settle(ctx, tol, settle);
-        if !matches!(out, Ok(NodeStatus::Running)) {
-            self.run = None;
-        }
-        out
+        ended(&mut self.run, out)
     }
 
     fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
@@ -265,10 +274,7 @@ impl Leaf for MoveLine {
             let pos = r.start.translation.vector + r.delta * p + side;
             Isometry3::from_parts(Translation3::from(pos), r.start.rotation)
         });
-        if !matches!(out, Ok(NodeStatus::Running)) {
-            self.run = None;
-        }
-        out
+        ended(&mut self.run, out)
     }
 
     fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
@@ -334,10 +340,7 @@ impl Leaf for MoveArc {
             };
             Isometry3::from_parts(Translation3::from(pos), rot)
         });
-        if !matches!(out, Ok(NodeStatus::Running)) {
-            self.run = None;
-        }
-        out
+        ended(&mut self.run, out)
     }
 
     fn halt(&mut self, ctx: &mut LeafCtx<'_>) {

@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::arm::{Streamer, max_angular_speed, max_linear_speed, speed, stop_arm};
+use super::arm::{Streamer, ended, max_angular_speed, max_linear_speed, speed, stop_arm};
 use crate::error::LeafError;
 use crate::leaves::{Leaf, LeafCtx};
 use crate::library::{NodeLibrary, NodeSpec};
@@ -100,10 +100,7 @@ impl Leaf for SlideAlongCable {
             return Ok(NodeStatus::Running);
         }
         let out = r.s.settle(ctx, 0.002, 1.0);
-        if !matches!(out, Ok(NodeStatus::Running)) {
-            self.run = None;
-        }
-        out
+        ended(&mut self.run, out)
     }
 
     fn halt(&mut self, ctx: &mut LeafCtx<'_>) {
