@@ -18,8 +18,10 @@
       <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" orbit_radius_m="{orbit_radius_m}" orbit_height_m="{orbit_height_m}" wrap_extra_rad="{wrap_extra_rad}" incoming_clearance_m="{incoming_clearance_m}" low_pose="{low_pose}" beside_pose="{beside_pose}" peg_center="{peg_center}" cable_from="{cable_from}" away="{away}" over_away="{over_away}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <MoveToPose name="down under the cap" target="{low_pose}" speed_m_per_s="{descend_speed_m_per_s}"/>
-      <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
+      <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{cage_width_m}" beyond_m="{cage_margin_m}"/>
       <MoveToPose name="slide beside the peg" target="{beside_pose}" speed_m_per_s="{slide_speed_m_per_s}"/>
+      <CloseUntilGripForce name="grip beside the peg" force_n="{grip_force_n}"/>
+      <OpenUntilGripForce name="loosen to wrap" force_n="{release_force_n}" max_width_m="{slide_width_m}"/>
       <ReactiveFallback name="round until the peg is felt">
         <TensionAbove name="peg contact" threshold_n="{peg_tension_n}"/>
         <ForceFailure>
@@ -138,6 +140,8 @@
       <input_port name="grip_force_n" type="double" default="2.0">Tactile grip force for a firm hold, N.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening to the sliding grip, N.</input_port>
       <input_port name="slide_width_m" type="double" default="0.005">Widest opening of the sliding grip, m.</input_port>
+      <input_port name="cage_width_m" type="double" default="0.005">Widest opening for the slide beside the peg, m.</input_port>
+      <input_port name="cage_margin_m" type="double" default="0">Further opening once the loosened grip lets go, for the slide beside the peg, m (a loose cage round the cable).</input_port>
       <input_port name="orbit_radius_m" type="double" default="0.04">Distance of the TCP from the peg&apos;s axis beside it and while wrapping, m.</input_port>
       <input_port name="orbit_height_m" type="double" default="0.0005">TCP height while wrapping, m.</input_port>
       <input_port name="wrap_extra_rad" type="double" default="1.2">Angle wrapped past the outgoing direction, rad.</input_port>

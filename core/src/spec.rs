@@ -503,6 +503,11 @@ pub mod sim_model {
     /// Gel pad on the finger at T's +y: centre along T's z, m (the pad covers the
     /// last 15 mm of the finger, whose tip is at T's z = 0).
     pub const PAD_CENTRE_Z_IN_TCP_M: f64 = -0.0075;
+    /// Radius to which a finger's four edges along T's z are rounded where the
+    /// cable meets them, m (a choice: a finger with square corners catches a
+    /// chain of straight segments where the cable rounds a corner, since the
+    /// bend can only sit at a node; a real cable bends round the edge).
+    pub const FINGER_EDGE_RADIUS_M: f64 = 0.003;
     /// Pad size along P's x (T's x) and P's y (T's z), m.
     pub const PAD_SIZE_M: [f64; 2] = [0.020, 0.015];
     /// Widest GelSight imprint of a pressed cable, in cable diameters (choice:

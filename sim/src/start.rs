@@ -10,7 +10,8 @@
 //! the START clamp's exit heading the clamp's +x (straight for
 //! [`STRAIGHT_LEAD_M`]), then steers (curvature at most 1 /
 //! [`MIN_BEND_RADIUS_M`]) through the given waypoints to the grasp point, the
-//! middle of the gel pad of the TCP pose given, rising on the way as a taut
+//! middle of the gel pad of the TCP pose given (or the height in the pad
+//! given), rising on the way as a taut
 //! line would (its height interpolated linearly between the exit, the
 //! waypoints and the grasp point by horizontal distance). It passes straight
 //! through the fingers for [`THROUGH_FINGERS_M`], drops back to the board over
@@ -76,6 +77,17 @@ pub struct HeldStart {
     /// Points in B the cable passes near between the clamp exit and the grasp,
     /// in order (their height is the centreline's there).
     pub waypoints_in_board_m: Vec<Point3<f64>>,
+    /// Where the cable passes between the pads along T's z, m (T's z points
+    /// from the wrist to the fingertips, at 0: a point above the tips is
+    /// negative). The pad's middle by default; a follow on the board leaves
+    /// it low in the pad, resting on the board.
+    #[serde(default = "pad_centre_z_in_tcp_m")]
+    pub cable_z_in_tcp_m: f64,
+}
+
+/// The middle of the gel pad along T's z, m (the held start's default).
+pub fn pad_centre_z_in_tcp_m() -> f64 {
+    spec::sim_model::PAD_CENTRE_Z_IN_TCP_M
 }
 
 /// Why a held start cannot be drawn.
@@ -102,9 +114,10 @@ pub enum StartError {
     TooFar,
 }
 
-/// The grasp point of a held start: the middle of the gel pad, in B.
-pub fn grasp_point_in_board(tcp_in_board: &Isometry3<f64>) -> Point3<f64> {
-    tcp_in_board * Point3::new(0.0, 0.0, spec::sim_model::PAD_CENTRE_Z_IN_TCP_M)
+/// The grasp point of a held start, in B: on T's z axis between the pads, at
+/// [`HeldStart::cable_z_in_tcp_m`].
+pub fn grasp_point_in_board(held: &HeldStart) -> Point3<f64> {
+    held.tcp_in_board * Point3::new(0.0, 0.0, held.cable_z_in_tcp_m)
 }
 
 impl Scenario {
@@ -118,7 +131,7 @@ impl Scenario {
         if (held.tcp_in_board.rotation * Vector3::z()).z > -(30f64.to_radians().cos()) {
             return Err(StartError::NotDown);
         }
-        let g = grasp_point_in_board(&held.tcp_in_board);
+        let g = grasp_point_in_board(held);
         let r = 0.5 * spec::cable::DIAMETER_M;
         let on_board = (0.0..=spec::board::SIZE_X_M).contains(&g.x)
             && (0.0..=spec::board::SIZE_Y_M).contains(&g.y)
@@ -189,7 +202,7 @@ fn way_to_grasp(scenario: &Scenario, held: &HeldStart) -> Result<Prefix, StartEr
     let r = 0.5 * spec::cable::DIAMETER_M;
     let kappa_max = 1.0 / MIN_BEND_RADIUS_M;
     let (exit, mut heading) = clamp_exit_in_board(&scenario.fixtures);
-    let grasp = grasp_point_in_board(&held.tcp_in_board);
+    let grasp = grasp_point_in_board(held);
     let mut targets: Vec<Point3<f64>> = held.waypoints_in_board_m.clone();
     targets.push(grasp);
     let mut nodes = vec![exit];
@@ -322,7 +335,7 @@ pub(crate) fn grasp_and_settle(world: &mut World, held: &HeldStart) -> bool {
     // The laid cable is not at rest: while the fingers close, the nodes
     // between the pads are held where they were laid (the hand that put the
     // cable there), so it cannot spring or sag out of the closing fingers.
-    let grasp = grasp_point_in_board(&held.tcp_in_board).coords;
+    let grasp = grasp_point_in_board(held).coords;
     let first_holder = world.holders.len();
     for node in 0..world.cable.nodes() {
         if (world.cable.x[node] - grasp).norm() <= PLACING_HOLD_RADIUS_M {

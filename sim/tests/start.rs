@@ -10,7 +10,7 @@ use cablebt_sim::SimCell;
 use cablebt_sim::judging::referee::{OperationGoal, Referee};
 use cablebt_sim::release::release_and_clear;
 use cablebt_sim::scenario::{cable_segment_count, cable_segment_length_m, clamp_exit_in_board};
-use cablebt_sim::start::{HeldStart, grasp_point_in_board};
+use cablebt_sim::start::{HeldStart, grasp_point_in_board, pad_centre_z_in_tcp_m};
 use cablebt_sim::{Scenario, physics::world::tcp_down_at};
 
 fn board() -> Task {
@@ -52,6 +52,7 @@ fn held(scenario: &Scenario) -> HeldStart {
         tcp_in_board: tcp,
         grip_force_n: 8.0,
         waypoints_in_board_m: Vec::new(),
+        cable_z_in_tcp_m: pad_centre_z_in_tcp_m(),
     }
 }
 
@@ -77,7 +78,7 @@ fn a_held_start_holds_the_cable_taut_from_the_clamp_and_the_referee_reads_it() {
     for w in line.windows(2) {
         assert!(((w[1] - w[0]).norm() - l).abs() < 1e-9);
     }
-    let grasp = grasp_point_in_board(&request.tcp_in_board);
+    let grasp = grasp_point_in_board(&request);
     let (k, miss) = line
         .iter()
         .enumerate()

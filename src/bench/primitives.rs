@@ -14,7 +14,8 @@
 //! - **pivot**, **slot**, **insert**: START, that fixture and (but for
 //!   insert) a CONNECTOR; the cable leaves the clamp and runs taut to the
 //!   fingers, held ([`cablebt_sim::start`]) at the hand-off point
-//!   [`HANDOFF_STANDOFF_M`] before the fixture, [`HANDOFF_HEIGHT_M`] up, T's
+//!   [`HANDOFF_STANDOFF_M`] before the fixture, [`HANDOFF_HEIGHT_M`] up (the
+//!   cable on the board low in the pad, as the follow leaves it), T's
 //!   x along the way, with [`HANDOFF_GRIP_FORCE_N`]; beyond the fingers the
 //!   cable lies in a random smooth curve to the plug. Entry 1 runs. Asked: the
 //!   pivot wrapped the task's way by the goal layout's taut wrap, the cable in
@@ -51,8 +52,13 @@ pub const ROWS: [&str; 4] = ["follow", "pivot", "slot", "insert"];
 /// How far before a fixture's centre a hand-off leaves the TCP, m (along the
 /// way from the previous fixture).
 pub const HANDOFF_STANDOFF_M: f64 = 0.05;
-/// TCP height of a hand-off, m.
-pub const HANDOFF_HEIGHT_M: f64 = 0.02;
+/// TCP height of a hand-off, m: where the follow before a fixture leaves it
+/// (trees/follow.xml, `follow_height_m`), the fingertips just off the board.
+pub const HANDOFF_HEIGHT_M: f64 = 0.0003;
+/// Height of the held cable's centreline at a hand-off, m: resting on the
+/// board low in the pad, as the follow leaves it (its radius, and 0.1 mm the
+/// settling takes up).
+pub const HANDOFF_CABLE_HEIGHT_M: f64 = 0.5 * spec::cable::DIAMETER_M + 0.0001;
 /// Grasp force of the held start, N (the gripper's least).
 pub const HANDOFF_GRIP_FORCE_N: f64 = spec::gripper::MIN_FORCE_N;
 /// The rows whose trial ends with the cable held where the fingers pinch it
@@ -204,6 +210,7 @@ pub fn setup(row: &str, seed: u64) -> Result<PrimitiveSetup, BenchError> {
         ),
         grip_force_n: HANDOFF_GRIP_FORCE_N,
         waypoints_in_board_m: Vec::new(),
+        cable_z_in_tcp_m: HANDOFF_HEIGHT_M - HANDOFF_CABLE_HEIGHT_M,
     });
     Ok(PrimitiveSetup {
         board,

@@ -22,7 +22,7 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
-use parry3d_f64::shape::{Capsule, Cuboid, Shape};
+use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, Shape};
 
 use crate::physics::cable::Cable;
 use crate::physics::statics::{Owner, Statics};
@@ -125,10 +125,42 @@ pub fn plug_boxes() -> [(Vector3<f64>, Vector3<f64>); 3] {
     ]
 }
 
+/// Points of a quarter arc on each rounded vertical edge of a finger.
+const FINGER_EDGE_ARC_POINTS: usize = 6;
+
+/// A finger as the cable meets it: the box of `half_extents` with its four
+/// edges along z (the fingers' length) rounded to
+/// [`FINGER_EDGE_RADIUS_M`](cablebt_core::spec::sim_model::FINGER_EDGE_RADIUS_M),
+/// as a convex polyhedron.
+pub fn rounded_finger(half_extents: &Vector3<f64>) -> Option<ConvexPolyhedron> {
+    let rho = cablebt_core::spec::sim_model::FINGER_EDGE_RADIUS_M
+        .min(half_extents.x)
+        .min(half_extents.y);
+    let (cx, cy) = (half_extents.x - rho, half_extents.y - rho);
+    let mut points = Vec::with_capacity(8 * (FINGER_EDGE_ARC_POINTS + 1));
+    for (qx, qy, a0) in [
+        (1.0, 1.0, 0.0),
+        (-1.0, 1.0, 0.5),
+        (-1.0, -1.0, 1.0),
+        (1.0, -1.0, 1.5),
+    ] {
+        for k in 0..=FINGER_EDGE_ARC_POINTS {
+            let a = std::f64::consts::PI * (a0 + 0.5 * k as f64 / FINGER_EDGE_ARC_POINTS as f64);
+            let (x, y) = (qx * cx + rho * a.cos(), qy * cy + rho * a.sin());
+            for z in [-half_extents.z, half_extents.z] {
+                points.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    ConvexPolyhedron::from_convex_hull(&points)
+}
+
 /// Finds the contacts for the coming step.
 #[derive(Debug, Default)]
 pub struct Detector {
     manifold: ContactManifold<(), ()>,
+    /// The rounded finger for the half extents it was built for.
+    finger: Option<(Vector3<f64>, ConvexPolyhedron)>,
 }
 
 impl Detector {
@@ -136,6 +168,7 @@ impl Detector {
     pub fn new() -> Detector {
         Detector {
             manifold: ContactManifold::new(),
+            finger: None,
         }
     }
 
@@ -316,12 +349,21 @@ impl Detector {
                 if skip_finger_segment.get(j).copied().unwrap_or(false) {
                     continue;
                 }
-                let cuboid = Cuboid::new(f.half_extents);
+                if self
+                    .finger
+                    .as_ref()
+                    .is_none_or(|(h, _)| *h != f.half_extents)
+                {
+                    self.finger = rounded_finger(&f.half_extents).map(|p| (f.half_extents, p));
+                }
+                let Some((h, rounded)) = self.finger.take() else {
+                    continue;
+                };
                 for (i, finger_box) in boxes.iter().enumerate() {
                     if !seg_aabb.intersects(finger_box) {
                         continue;
                     }
-                    if self.manifold(&f.pose[i], &capsule, &cuboid, m) {
+                    if self.manifold(&f.pose[i], &capsule, &rounded, m) {
                         for p in &self.manifold.points {
                             out.push(mk(
                                 Body::Segment {
@@ -336,6 +378,7 @@ impl Detector {
                         }
                     }
                 }
+                self.finger = Some((h, rounded));
             }
         }
         // The plug's two boxes.
