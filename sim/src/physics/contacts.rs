@@ -25,6 +25,7 @@ use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQuer
 use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, Shape};
 
 use crate::physics::cable::Cable;
+use crate::physics::finger_shape::rounded_finger;
 use crate::physics::statics::{Owner, Statics};
 
 /// Which part of the cable a contact acts on.
@@ -123,36 +124,6 @@ pub fn plug_boxes() -> [(Vector3<f64>, Vector3<f64>); 3] {
             Vector3::new(0.5 * ox, 0.5 * oy, 0.5 * ol),
         ),
     ]
-}
-
-/// Points of a quarter arc on each rounded vertical edge of a finger.
-const FINGER_EDGE_ARC_POINTS: usize = 6;
-
-/// A finger as the cable meets it: the box of `half_extents` with its four
-/// edges along z (the fingers' length) rounded to
-/// [`FINGER_EDGE_RADIUS_M`](cablebt_core::spec::sim_model::FINGER_EDGE_RADIUS_M),
-/// as a convex polyhedron.
-pub fn rounded_finger(half_extents: &Vector3<f64>) -> Option<ConvexPolyhedron> {
-    let rho = cablebt_core::spec::sim_model::FINGER_EDGE_RADIUS_M
-        .min(half_extents.x)
-        .min(half_extents.y);
-    let (cx, cy) = (half_extents.x - rho, half_extents.y - rho);
-    let mut points = Vec::with_capacity(8 * (FINGER_EDGE_ARC_POINTS + 1));
-    for (qx, qy, a0) in [
-        (1.0, 1.0, 0.0),
-        (-1.0, 1.0, 0.5),
-        (-1.0, -1.0, 1.0),
-        (1.0, -1.0, 1.5),
-    ] {
-        for k in 0..=FINGER_EDGE_ARC_POINTS {
-            let a = std::f64::consts::PI * (a0 + 0.5 * k as f64 / FINGER_EDGE_ARC_POINTS as f64);
-            let (x, y) = (qx * cx + rho * a.cos(), qy * cy + rho * a.sin());
-            for z in [-half_extents.z, half_extents.z] {
-                points.push(Point3::new(x, y, z));
-            }
-        }
-    }
-    ConvexPolyhedron::from_convex_hull(&points)
 }
 
 /// Finds the contacts for the coming step.

@@ -6,6 +6,7 @@ pub mod arm;
 pub mod cable;
 pub mod cable_contacts;
 pub mod contacts;
+pub mod finger_shape;
 pub mod gripper;
 pub mod plug;
 pub mod statics;

@@ -211,11 +211,20 @@ fn pivot_goes_down_slides_beside_finds_the_peg_wraps_ccw_and_checks_by_a_pull() 
     let over =
         swept_about_peg(&activations(&mock, &trace, &def, "wrap over the incoming cable")[0]);
     assert!(over.abs() < 1e-9, "no crossing: {over} rad");
-    // Gripper: (already holding firmly) loosen to slide (let go, stop at the
-    // light force), grip to cross (and so to check), and keep holding.
+    // Gripper: (already holding firmly) loosen into the cage for the slide
+    // (let go, stop past the light force), grip beside the peg, loosen to the
+    // sliding grip for the wrap, grip to cross (and so to check), and keep
+    // holding.
     assert_eq!(
         gripper_calls(&mock),
-        vec![GripperCall::Release, GripperCall::Stop, GripperCall::Grasp]
+        vec![
+            GripperCall::Release,
+            GripperCall::Stop,
+            GripperCall::Grasp,
+            GripperCall::Release,
+            GripperCall::Stop,
+            GripperCall::Grasp
+        ]
     );
     assert!(matches!(tree.blackboard("end"), Some(PortValue::Pose3(_))));
     assert_within_speed_limits(&mock);
