@@ -429,3 +429,67 @@ fn highest_near_peg(world: &World, centre: &Vector3<f64>) -> f64 {
         .map(|p| p.z)
         .fold(0.0, f64::max)
 }
+
+/// A cable on the board that turns a right angle just ahead of loosely caged
+/// fingers (8.7 mm apart, the fingertips 0.5 mm up) comes round the finger's
+/// end as the fingers slide on past the bend and sideways (as round a peg):
+/// the bend is pushed along the board, the chain stretches under 5 % and the
+/// fingers meet under 5 N. Measured: rounded edges 4.1 % and 4.1 N; with
+/// square corners (`FINGER_EDGE_RADIUS_M` near 0) 6.2 % and 6.0 N, the chain
+/// caught in the crook of the two segments about the corner.
+#[test]
+fn a_cable_turning_just_ahead_of_a_loose_cage_slides_round_the_fingers_end() {
+    const SIDE: f64 = 0.7;
+    let r = 0.5 * spec::cable::DIAMETER_M;
+    let l = cablebt_sim::scenario::cable_segment_length_m();
+    // Straight along +x from a clamped end, then a right-angle turn to -y
+    // over three nodes, then straight on.
+    let mut nodes = vec![Point3::new(0.10, 0.20, r)];
+    let mut heading = 0.0f64;
+    for k in 0..34 {
+        if (16..19).contains(&k) {
+            heading -= std::f64::consts::FRAC_PI_2 / 3.0;
+        }
+        let last = nodes[nodes.len() - 1];
+        nodes.push(last + Vector3::new(heading.cos(), heading.sin(), 0.0) * l);
+    }
+    let bend = nodes[16];
+    let mut setup = WorldSetup::bare(nodes);
+    setup.clamped = true;
+    setup.params.segment_length_m = l;
+    // The fingers' front end 5 mm short of the bend, T's x along the cable.
+    let start = Vector3::new(bend.x - 0.015, bend.y, 0.0005);
+    setup.tcp_in_board = tcp_down_at(start);
+    setup.gripper_width_m = 0.0087;
+    let mut world = World::new(setup);
+    let (mut worst_force, mut worst_stretch) = (0.0f64, 0.0f64);
+    // Slide 30 mm on at 10 mm/s, then hold a second.
+    let steps = (3.0 / world.config.dt_s) as usize;
+    for step in 0..=steps + steps / 3 {
+        let s = 0.030 * (step.min(steps) as f64 / steps as f64);
+        world
+            .arm
+            .stream(tcp_down_at(start + Vector3::new(s, SIDE * s, 0.0)));
+        world.step();
+        worst_force = worst_force.max(world.arm.wrench_in_board.force_n.norm());
+        for w in world.cable.x.windows(2) {
+            worst_stretch = worst_stretch.max((w[1] - w[0]).norm() / l - 1.0);
+        }
+        assert!(
+            world.arm.stop_reason.is_none(),
+            "the arm stopped protectively {:.2} s into the slide: {:?}",
+            step as f64 * world.config.dt_s,
+            world.arm.stop_reason
+        );
+    }
+    println!(
+        "largest force on the fingers {worst_force:.2} N, largest stretch {:.1} %",
+        worst_stretch * 100.0
+    );
+    assert!(worst_force < 5.0, "the fingers met {worst_force} N");
+    assert!(
+        worst_stretch < 0.05,
+        "a segment stretched {:.1} %",
+        worst_stretch * 100.0
+    );
+}
