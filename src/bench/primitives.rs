@@ -53,7 +53,8 @@ pub const ROWS: [&str; 4] = ["follow", "pivot", "slot", "insert"];
 /// way from the previous fixture).
 pub const HANDOFF_STANDOFF_M: f64 = 0.05;
 /// TCP height of a hand-off, m: where the follow before a fixture leaves it
-/// (trees/follow.xml, `follow_height_m`), the fingertips just off the board.
+/// (PlanFollow's `follow_height_m`, which trees/follow.xml leaves at its
+/// default; a test holds the two equal), the fingertips just off the board.
 pub const HANDOFF_HEIGHT_M: f64 = 0.0003;
 /// Height of the held cable's centreline at a hand-off, m: resting on the
 /// board low in the pad, as the follow leaves it (its radius, and 0.1 mm the
@@ -372,6 +373,30 @@ mod tests {
                 "{row}: the poses vary per trial"
             );
         }
+    }
+
+    /// The held start stands where the shipped follow ends: its TCP height is
+    /// the follow's `follow_height_m`, PlanFollow's default (the follow tree
+    /// leaves the port out, so no parameter sets it).
+    #[test]
+    fn the_hand_off_height_is_the_shipped_follows() {
+        let follow = include_str!("../../trees/follow.xml");
+        let plan = follow
+            .lines()
+            .find(|l| l.trim_start().starts_with("<PlanFollow "))
+            .expect("follow.xml plans with PlanFollow");
+        assert!(!plan.contains("follow_height_m="), "{plan}");
+        let nodes = cablebt_skills::NodeLibrary::standard();
+        let default = nodes
+            .get("PlanFollow")
+            .and_then(|n| n.port("follow_height_m"))
+            .and_then(|p| p.default.clone())
+            .expect("PlanFollow declares follow_height_m with a default");
+        let height: f64 = default.parse().unwrap();
+        assert!(
+            (height - HANDOFF_HEIGHT_M).abs() < 1e-12,
+            "{height} vs {HANDOFF_HEIGHT_M}"
+        );
     }
 
     #[test]

@@ -130,8 +130,9 @@ pub fn plug_boxes() -> [(Vector3<f64>, Vector3<f64>); 3] {
 #[derive(Debug, Default)]
 pub struct Detector {
     manifold: ContactManifold<(), ()>,
-    /// The rounded finger for the half extents it was built for.
-    finger: Option<(Vector3<f64>, ConvexPolyhedron)>,
+    /// The rounded finger for the half extents it was built for (`None`
+    /// inside: its hull could not be built).
+    finger: Option<(Vector3<f64>, Option<ConvexPolyhedron>)>,
 }
 
 impl Detector {
@@ -325,16 +326,24 @@ impl Detector {
                     .as_ref()
                     .is_none_or(|(h, _)| *h != f.half_extents)
                 {
-                    self.finger = rounded_finger(&f.half_extents).map(|p| (f.half_extents, p));
+                    self.finger = Some((f.half_extents, rounded_finger(&f.half_extents)));
                 }
+                // Taken out for the loop (`manifold` borrows the detector) and
+                // put back after it.
                 let Some((h, rounded)) = self.finger.take() else {
                     continue;
+                };
+                // A hull that could not be built leaves the plain box.
+                let cuboid = Cuboid::new(f.half_extents);
+                let shape: &dyn Shape = match &rounded {
+                    Some(p) => p,
+                    None => &cuboid,
                 };
                 for (i, finger_box) in boxes.iter().enumerate() {
                     if !seg_aabb.intersects(finger_box) {
                         continue;
                     }
-                    if self.manifold(&f.pose[i], &capsule, &rounded, m) {
+                    if self.manifold(&f.pose[i], &capsule, shape, m) {
                         for p in &self.manifold.points {
                             out.push(mk(
                                 Body::Segment {
