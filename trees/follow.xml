@@ -13,7 +13,7 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="follow">
     <Sequence name="follow">
-      <PlanFollow fixture="{fixture}" next_fixture="{next_fixture}" grasp_offset_m="{grasp_offset_m}" grasp_above="{grasp_above}" grasp="{grasp}" target="{target}"/>
+      <PlanFollow fixture="{fixture}" next_fixture="{next_fixture}" grasp_offset_m="{grasp_offset_m}" least_reach_m="{least_reach_m}" grasp_above="{grasp_above}" grasp="{grasp}" target="{target}"/>
       <GripperMoveTo name="open" width_m="{open_width_m}"/>
       <MoveToPose name="above the grasp" target="{grasp_above}" speed_m_per_s="0.08"/>
       <MoveToPose name="down to the grasp" target="{grasp}" speed_m_per_s="0.02"/>
@@ -103,6 +103,7 @@
       <input_port name="follow_height_m" type="double" default="0.0003">TCP height at the end of the follow, m.</input_port>
       <input_port name="follow_distance_m" type="double" default="0.5">Longest follow toward the next fixture, m.</input_port>
       <input_port name="standoff_m" type="double" default="0.05">How far short of the next fixture&apos;s centre the follow ends (its hand-off), m.</input_port>
+      <input_port name="least_reach_m" type="double" default="0">Least follow from the grasp, whatever the standoff, m (room for the next primitive&apos;s swing about the clamp&apos;s exit).</input_port>
       <output_port name="grasp_above" type="Pose3">TCP pose above the grasp point.</output_port>
       <output_port name="grasp" type="Pose3">TCP pose at the grasp point.</output_port>
       <output_port name="target" type="Pose3">TCP pose where the follow ends.</output_port>
@@ -145,6 +146,7 @@
       <input_port name="start_pose" type="Pose3">TCP pose where the previous primitive ended, in B.</input_port>
       <output_port name="end_pose" type="Pose3">TCP pose where this primitive ends, in B.</output_port>
       <input_port name="grasp_offset_m" type="double" default="0.04">First grasp's distance from the clamp's centre along its +x, m.</input_port>
+      <input_port name="least_reach_m" type="double" default="0">Least follow from the first grasp, m (room for the next primitive's swing about the clamp's exit).</input_port>
       <input_port name="open_width_m" type="double" default="0.016">Finger opening to grasp or re-acquire the cable, m.</input_port>
       <input_port name="grip_force_n" type="double" default="1.5">Tactile grip force that ends closing, N.</input_port>
       <input_port name="release_force_n" type="double" default="0.3">Tactile grip force that ends loosening, N.</input_port>

@@ -15,7 +15,7 @@
 <root BTCPP_format="4">
   <BehaviorTree ID="pivot">
     <Sequence name="pivot">
-      <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" orbit_radius_m="{orbit_radius_m}" orbit_height_m="{orbit_height_m}" wrap_extra_rad="{wrap_extra_rad}" incoming_clearance_m="{incoming_clearance_m}" low_pose="{low_pose}" beside_pose="{beside_pose}" peg_center="{peg_center}" cable_from="{cable_from}" away="{away}" over_away="{over_away}"/>
+      <PlanPivot fixture="{fixture}" prev_fixture="{prev_fixture}" next_fixture="{next_fixture}" wrap="{wrap}" start_pose="{start_pose}" orbit_radius_m="{orbit_radius_m}" orbit_height_m="{orbit_height_m}" wrap_extra_rad="{wrap_extra_rad}" incoming_clearance_m="{incoming_clearance_m}" always_cross="{always_cross}" low_pose="{low_pose}" beside_pose="{beside_pose}" peg_center="{peg_center}" cable_from="{cable_from}" away="{away}" over_away="{over_away}"/>
       <CloseUntilGripForce name="grip firmly" force_n="{grip_force_n}"/>
       <MoveToPose name="down under the cap" target="{low_pose}" speed_m_per_s="{descend_speed_m_per_s}"/>
       <OpenUntilGripForce name="loosen" force_n="{release_force_n}" max_width_m="{cage_width_m}" beyond_m="{cage_margin_m}"/>
@@ -98,6 +98,7 @@
       <input_port name="orbit_height_m" type="double" default="0.004">TCP height while wrapping (the held cable under the cap), m.</input_port>
       <input_port name="wrap_extra_rad" type="double" default="0.4">Angle wrapped past the outgoing direction, rad.</input_port>
       <input_port name="incoming_clearance_m" type="double" default="0.018">Least distance of the TCP from the incoming cable&apos;s centreline where the wrap ends, m.</input_port>
+      <input_port name="always_cross" type="bool" default="false">Whether the wrap always goes on over the incoming cable (a hitch that holds once the far side is slack), else only when the extra angle reaches it.</input_port>
       <output_port name="low_pose" type="Pose3">The hand-off, down at the wrapping height.</output_port>
       <output_port name="beside_pose" type="Pose3">TCP pose beside the peg, T&apos;s x along the cable.</output_port>
       <output_port name="peg_center" type="Vector3">The peg&apos;s axis, in B.</output_port>
@@ -146,6 +147,7 @@
       <input_port name="orbit_height_m" type="double" default="0.0005">TCP height while wrapping, m.</input_port>
       <input_port name="wrap_extra_rad" type="double" default="1.2">Angle wrapped past the outgoing direction, rad.</input_port>
       <input_port name="incoming_clearance_m" type="double" default="0.018">Least distance of the TCP from the incoming cable&apos;s centreline where the wrap ends, m.</input_port>
+      <input_port name="always_cross" type="bool" default="false">Whether the wrap always goes on over the incoming cable (a hitch that holds once the far side is slack), else only when the extra angle reaches it.</input_port>
       <input_port name="cross_lift_m" type="double" default="0.008">How far the firmly gripped cable is raised to cross over the incoming cable, m.</input_port>
       <input_port name="descend_speed_m_per_s" type="double" default="0.01">Speed going down at the hand-off, m/s.</input_port>
       <input_port name="slide_speed_m_per_s" type="double" default="0.01">Speed of the slide beside the peg, m/s.</input_port>

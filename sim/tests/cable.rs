@@ -520,3 +520,41 @@ fn cable_dropped_onto_the_plug_rests_on_it() {
         "without the cable's contacts the stretch still rests at z = {rest_z:?} over the plug's top at {plug_top}"
     );
 }
+
+/// Whether a route's last pivot can hold once the task ends. A task's cable
+/// is longer than its route (1 m against 0.65 to 0.82 m for the six standard
+/// boards), so once the plug is in, the cable beyond the last fixture lies
+/// slack. The cable comes clamped from the START side, is wound round the shaft
+/// under the 0.5 N a primitive keeps, and the end beyond it is let go. This
+/// prints the turn each nominal cable keeps over the drawn yield range. It
+/// asserts only that the turn is kept at most in part: a slack side keeps only
+/// the set, never the whole wound turn.
+#[test]
+#[ignore = "an experiment: prints what a last pivot keeps with a slack side (cargo test --release -p cablebt-sim --test cable -- --ignored --nocapture)"]
+fn a_wrap_with_a_slack_side_keeps_only_its_set() {
+    let (lo, hi) = spec::cable::YIELD_CURVATURE_RANGE_PER_M;
+    for (wrap_deg, tension_n) in [(90.0f64, 0.5), (90.0, 5.0), (90.0, 15.0), (165.0, 15.0)] {
+        for y in [lo, 0.5 * (lo + hi), hi] {
+            let (mut world, centre) = cable_past_peg(y, 40, true);
+            let last_seg = world.cable.segments() - 1;
+            let held = wrap_free_end(&mut world, &centre, 0, wrap_deg.to_radians(), tension_n);
+            world.holders.clear();
+            let steps = (3.0 / world.config.dt_s).round() as usize;
+            for _ in 0..steps {
+                world.step();
+            }
+            let kept = tangent_turn(&world, 0, last_seg);
+            let gap = nearest_to_axis(&world, &centre)
+                - spec::pivot::SHAFT_RADIUS_M
+                - 0.5 * spec::cable::DIAMETER_M;
+            println!(
+                "asked {wrap_deg:.0} deg at {tension_n} N, yield {y:.0} 1/m: wound {:.1} deg, kept {:.1} deg ({:.0} %) 3 s after the far side went slack; nearest node {:.1} mm off the shaft",
+                held.to_degrees(),
+                kept.to_degrees(),
+                100.0 * kept / held,
+                1e3 * gap
+            );
+            assert!(kept < held, "the slack wrap kept all its turn");
+        }
+    }
+}

@@ -67,12 +67,16 @@ fn plan_follow(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     let follow_z: f64 = ctx.input("follow_height_m")?;
     let distance: f64 = ctx.input("follow_distance_m")?;
     let standoff: f64 = ctx.input("standoff_m")?;
+    let least: f64 = ctx.input("least_reach_m")?;
     let along = planar(fixture.yaw);
     let grasp = xy(&fixture) + along * offset;
     let to_next = xy(&next) - grasp;
     let dir = unit_or(to_next, along);
-    // Stop short of the next fixture so its own primitive has room to start.
-    let reach = distance.min((to_next.norm() - standoff).max(0.0));
+    // Stop short of the next fixture so its own primitive has room to start,
+    // but draw the grasp at least `least` out from the clamp: the next
+    // primitive swings the held span about the clamp's exit, and a grasp
+    // close to it swings the fingers into the clamp.
+    let reach = distance.min((to_next.norm() - standoff).max(least.max(0.0)));
     let target = grasp + dir * reach;
     ctx.output(
         "grasp_above",
@@ -155,7 +159,8 @@ fn plan_pivot(ctx: &mut LeafCtx<'_>) -> Result<(), LeafError> {
     // Where the wrap ends once the fingers have crossed over the incoming
     // cable: past it by the same clearance, when the extra angle goes beyond
     // the low wrap's end at all.
-    let over_end = if turn + extra > end {
+    let hitch: bool = ctx.input("always_cross")?;
+    let over_end = if hitch || turn + extra > end {
         (turn + extra).max(std::f64::consts::PI + past)
     } else {
         end
@@ -362,6 +367,11 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "0.05",
                 "How far short of the next fixture's centre the follow ends (its hand-off), m.",
             ),
+            f(
+                "least_reach_m",
+                "0",
+                "Least follow from the grasp, whatever the standoff, m (room for the next primitive's swing about the clamp's exit).",
+            ),
             PortSpec::output("grasp_above", Pose3, "TCP pose above the grasp point."),
             PortSpec::output("grasp", Pose3, "TCP pose at the grasp point."),
             PortSpec::output("target", Pose3, "TCP pose where the follow ends."),
@@ -412,6 +422,12 @@ pub(crate) fn register(lib: &mut NodeLibrary) {
                 "incoming_clearance_m",
                 "0.018",
                 "Least distance of the TCP from the incoming cable's centreline where the wrap ends, m.",
+            ),
+            PortSpec::input(
+                "always_cross",
+                PortType::Bool,
+                Some("false"),
+                "Whether the wrap always goes on over the incoming cable (a hitch that holds once the far side is slack), else only when the extra angle reaches it.",
             ),
             PortSpec::output(
                 "low_pose",

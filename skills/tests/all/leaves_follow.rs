@@ -1,6 +1,6 @@
 //! The leaves the follow loop is built of, on the mock rig: the tare and the
-//! heading it reads, the slides it plans, the loosening that always lets go and
-//! the slide steered by the felt cable.
+//! heading it reads, the slides it plans (and the follow and pivot plans), the
+//! loosening that always lets go and the slide steered by the felt cable.
 
 use cablebt_hw::mock::{GripperCommand, MockRig, Timeline};
 use cablebt_hw::{ArmCall, Gripper, GripperStatus, TactileState};
@@ -243,4 +243,78 @@ fn a_steered_slide_turns_toward_the_side_the_contact_centre_shows() {
         (end_t.translation.vector - Vector3::new(0.30, 0.245, 0.02)).norm() < 1e-6,
         "{end_t}"
     );
+}
+
+/// PlanFollow's target for a START at (0.05, 0.20) facing +x and a next
+/// fixture `next_x` along B's x, with a least reach of `least` m: the target's
+/// x (the grasp is 0.04 past the START's centre).
+fn follow_target_x(next_x: f64, least: &str) -> f64 {
+    let mock = MockRig::new();
+    let mut tree = leaf_tree(
+        &mock,
+        &format!(
+            r#"<PlanFollow fixture="0.05;0.20;0" next_fixture="{next_x};0.20;0" least_reach_m="{least}" grasp_above="{{above}}" grasp="{{grasp}}" target="{{target}}"/>"#
+        ),
+    );
+    assert_eq!(tick_n(&mut tree, 1, 0.01), vec![NodeStatus::Success]);
+    let Some(PortValue::Pose3(target)) = tree.blackboard("target") else {
+        panic!("PlanFollow wrote no target")
+    };
+    target.translation.x
+}
+
+#[test]
+fn plan_follow_stops_short_of_the_next_fixture_but_draws_the_least_reach() {
+    // Far from the next fixture: the standoff (0.05) decides.
+    assert!((follow_target_x(0.40, "0.01") - 0.35).abs() < 1e-12);
+    // A slot 5 cm past the grasp (board4): the standoff leaves no follow at
+    // all, the least reach draws the grasp 1 cm on.
+    assert!((follow_target_x(0.14, "0") - 0.09).abs() < 1e-12);
+    assert!((follow_target_x(0.14, "0.01") - 0.10).abs() < 1e-12);
+}
+
+/// PlanPivot's `away` and `over_away` headings, deg, for a CCW peg at
+/// (0.20, 0.20) reached along +x from (0.10, 0.20), the next fixture straight
+/// ahead of it turned 60 degrees left, with `always_cross`.
+fn pivot_ends_deg(always_cross: bool) -> (f64, f64) {
+    let mock = MockRig::new();
+    let start = tool_down_at(0.16, 0.20, 0.001, 0.0);
+    let next = (
+        0.20 + 0.1 * 60f64.to_radians().cos(),
+        0.20 + 0.1 * 60f64.to_radians().sin(),
+    );
+    let mut tree = leaf_tree(
+        &mock,
+        &format!(
+            r#"<PlanPivot fixture="0.20;0.20;0" prev_fixture="0.10;0.20;0" next_fixture="{};{};0" wrap="ccw" start_pose="{}" orbit_radius_m="0.04" wrap_extra_rad="0.5" always_cross="{always_cross}" low_pose="{{low}}" beside_pose="{{beside}}" peg_center="{{c}}" cable_from="{{from}}" away="{{away}}" over_away="{{over}}"/>"#,
+            next.0,
+            next.1,
+            pose_literal(&start)
+        ),
+    );
+    assert_eq!(tick_n(&mut tree, 1, 0.01), vec![NodeStatus::Success]);
+    let (Some(PortValue::Vector3(away)), Some(PortValue::Vector3(over))) =
+        (tree.blackboard("away"), tree.blackboard("over"))
+    else {
+        panic!("PlanPivot wrote no wrap ends")
+    };
+    let deg = |v: Vector3<f64>| v.y.atan2(v.x).to_degrees();
+    (deg(away), deg(over))
+}
+
+#[test]
+fn plan_pivot_goes_on_over_the_incoming_cable_only_when_asked_or_reached() {
+    // A 60 degree turn with 0.5 rad extra ends the low wrap at about 89 deg,
+    // well short of the incoming cable: no crossing unless always_cross.
+    let (away, over) = pivot_ends_deg(false);
+    assert!(
+        (away - (60.0 + 0.5f64.to_degrees())).abs() < 1e-6,
+        "away {away}"
+    );
+    assert!((over - away).abs() < 1e-9, "over {over}");
+    // With it the wrap goes on past 180 deg, by the incoming clearance and
+    // more, over the incoming cable (atan2 reports that as negative).
+    let (away2, over2) = pivot_ends_deg(true);
+    assert!((away2 - away).abs() < 1e-9);
+    assert!(over2 < 0.0 && over2 + 360.0 > 180.0 + 20.0, "over {over2}");
 }
