@@ -7,7 +7,7 @@ use std::time::Instant;
 use cablebt_core::Task;
 use cablebt_sim::judging::referee::FailureMode;
 
-use super::{Report, ReportHeader, Shard, TrialRecord, TrialSpec, run_trials};
+use super::{FixtureRecord, Report, ReportHeader, Shard, TrialRecord, TrialSpec, run_trials};
 use crate::config::ControlConfig;
 use crate::run::{SimRunOptions, SimRunOutcome, TreeSet};
 use crate::simulation::TouchSource;
@@ -250,6 +250,14 @@ pub(crate) fn record(
                 .count(),
             outcome.verdict.per_fixture.len(),
         )),
+        fixtures: Some(
+            outcome
+                .verdict
+                .per_fixture
+                .iter()
+                .map(FixtureRecord::from)
+                .collect(),
+        ),
     }
 }
 
@@ -268,6 +276,7 @@ pub(crate) fn errored(spec: &TrialSpec, problem: String, started: Instant) -> Tr
         execution: None,
         parse: None,
         fixtures_held: None,
+        fixtures: None,
     }
 }
 
