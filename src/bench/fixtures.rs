@@ -60,28 +60,28 @@ pub(crate) fn summary(trials: &[TrialRecord]) -> Option<String> {
         FixtureType::Slot,
         FixtureType::Connector,
     ];
-    let mut counts: BTreeMap<usize, (String, KindCounts)> = BTreeMap::new();
+    // Keyed by the type's place in `order` (any other name after them) and
+    // the name, so two unknown names stay apart.
+    let mut counts: BTreeMap<(usize, String), KindCounts> = BTreeMap::new();
     for f in trials.iter().filter_map(|t| t.fixtures.as_ref()).flatten() {
         let rank = order
             .iter()
             .position(|k| k.name() == f.kind)
             .unwrap_or(order.len());
-        let entry = counts
-            .entry(rank)
-            .or_insert_with(|| (f.kind.clone(), KindCounts::default()));
-        entry.1.fixtures += 1;
+        let c = counts.entry((rank, f.kind.clone())).or_default();
+        c.fixtures += 1;
         if f.holds {
-            entry.1.held_at_end += 1;
+            c.held_at_end += 1;
         } else if f.first_held_s.is_some() {
-            entry.1.held_then_lost += 1;
+            c.held_then_lost += 1;
         }
     }
     if counts.is_empty() {
         return None;
     }
     let parts: Vec<String> = counts
-        .values()
-        .map(|(kind, c)| {
+        .iter()
+        .map(|((_, kind), c)| {
             format!(
                 "{kind} {} of {} held at the end, {} held then lost",
                 c.held_at_end, c.fixtures, c.held_then_lost

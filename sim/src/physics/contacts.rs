@@ -246,6 +246,24 @@ impl Detector {
                 cuboid.compute_aabb(&f.pose[1]),
             ]
         });
+        // The rounded finger for these half extents, built once and kept; taken
+        // out for the segments' loop (`manifold` borrows the detector) and put
+        // back after it. A hull that could not be built leaves the plain box.
+        let finger_cuboid = fingers.map(|f| Cuboid::new(f.half_extents));
+        if let Some(f) = fingers
+            && self
+                .finger
+                .as_ref()
+                .is_none_or(|(h, _)| *h != f.half_extents)
+        {
+            self.finger = Some((f.half_extents, rounded_finger(&f.half_extents)));
+        }
+        let finger_cache = self.finger.take();
+        let finger_shape: Option<&dyn Shape> = match (&finger_cache, &finger_cuboid) {
+            (Some((_, Some(p))), _) => Some(p),
+            (_, Some(c)) => Some(c),
+            _ => None,
+        };
         for (j, awake) in seg_awake.iter().enumerate().take(cable.segments()) {
             if !awake {
                 continue;
@@ -317,28 +335,10 @@ impl Detector {
                     }
                 }
             }
-            if let (Some(f), Some(boxes)) = (fingers, &finger_aabbs) {
+            if let (Some(f), Some(boxes), Some(shape)) = (fingers, &finger_aabbs, finger_shape) {
                 if skip_finger_segment.get(j).copied().unwrap_or(false) {
                     continue;
                 }
-                if self
-                    .finger
-                    .as_ref()
-                    .is_none_or(|(h, _)| *h != f.half_extents)
-                {
-                    self.finger = Some((f.half_extents, rounded_finger(&f.half_extents)));
-                }
-                // Taken out for the loop (`manifold` borrows the detector) and
-                // put back after it.
-                let Some((h, rounded)) = self.finger.take() else {
-                    continue;
-                };
-                // A hull that could not be built leaves the plain box.
-                let cuboid = Cuboid::new(f.half_extents);
-                let shape: &dyn Shape = match &rounded {
-                    Some(p) => p,
-                    None => &cuboid,
-                };
                 for (i, finger_box) in boxes.iter().enumerate() {
                     if !seg_aabb.intersects(finger_box) {
                         continue;
@@ -358,9 +358,9 @@ impl Detector {
                         }
                     }
                 }
-                self.finger = Some((h, rounded));
             }
         }
+        self.finger = finger_cache;
         // The plug's two boxes.
         if let Some(plug) = &cable.plug {
             // A resting plug is skipped; a held one is asleep too (kinematic)
