@@ -465,6 +465,18 @@ pub mod sim_model {
     /// simulated wall passes it (it does not collide with the tongue) as a real
     /// shell's wall passes beside a real, narrower tongue.
     pub const PLUG_SHELL_WALL_M: f64 = 0.0003;
+    /// Hold of a USB-A receptacle's contact springs on a seated plug, N
+    /// (choice, where board-spec.md is silent: a real receptacle's springs
+    /// latch into the shell's windows, and USB 2.0 asks at least 10 N to pull
+    /// a Standard-A plug out). It acts along the receptacle's axis on a free
+    /// plug seated at least [`RECEPTACLE_LATCH_DEPTH_M`] deep, as static
+    /// friction against a slip outward: a pull below it leaves the plug where
+    /// it is. Going in meets no more than the walls.
+    pub const RECEPTACLE_RETENTION_N: f64 = 10.0;
+    /// Depth of the shell's tip below the housing's top from which the
+    /// receptacle's springs hold it, m (choice: the last 2 mm of the 12 mm
+    /// travel).
+    pub const RECEPTACLE_LATCH_DEPTH_M: f64 = 0.010;
     /// Fraction of the plug's mass in its metal shell (the rest in the overmould).
     pub const PLUG_SHELL_MASS_FRACTION: f64 = 0.4;
     /// Stiffness of the arm's contact with rigid things (board, fixtures) through

@@ -240,3 +240,66 @@ fn a_held_plug_pushed_into_the_board_meets_it() {
         -lowest_bottom * 1e3
     );
 }
+
+/// Raises the holders at 5 mm/s until they pull up with `pull_n` or have
+/// risen `travel_m`, then holds them there for `hold_s`; the most they pulled
+/// with, N.
+fn pull_up(world: &mut World, travel_m: f64, pull_n: f64, hold_s: f64) -> f64 {
+    let start = world.holders[0].target_in_board_m.z;
+    let mut most: f64 = 0.0;
+    let dt = world.config.dt_s;
+    for _ in 0..8000 {
+        let pull: f64 = -world.holders.iter().map(|h| h.force_n.z).sum::<f64>();
+        most = most.max(pull);
+        if pull > pull_n || world.holders[0].target_in_board_m.z - start >= travel_m {
+            break;
+        }
+        for h in world.holders.iter_mut() {
+            h.target_in_board_m.z += 0.005 * dt;
+        }
+        world.step();
+    }
+    for _ in 0..(hold_s / dt).round() as usize {
+        let pull: f64 = -world.holders.iter().map(|h| h.force_n.z).sum::<f64>();
+        most = most.max(pull);
+        world.step();
+    }
+    most
+}
+
+/// The receptacle's springs hold a seated plug (the project's choice where
+/// board-spec.md is silent, after USB 2.0's 10 N least extraction force): a
+/// pull of 5 N on its cable leaves it seated, and pulled further the cable
+/// draws it out only once the pull passes about 10 N.
+#[test]
+fn a_seated_plug_stays_until_pulled_past_the_retention() {
+    let connector = placed(FixtureType::Connector, 0.30, 0.20, 0.3);
+    let retention = spec::sim_model::RECEPTACLE_RETENTION_N;
+
+    let mut world = hanging_plug(&connector, 1.0);
+    press_down(&mut world, 0.030, 5.0);
+    let seated = depth(&world, &connector);
+    let pulled = pull_up(&mut world, 0.015, 5.0, 1.0);
+    let after = depth(&world, &connector);
+    println!("5 N: seated {seated:.4} m, pulled with up to {pulled:.2} N, then {after:.4} m deep");
+    assert!(seated > spec::connector::RECEPTACLE_DEPTH_M - 0.0005, "not seated: {seated} m");
+    assert!(pulled >= 5.0, "the pull reached only {pulled} N");
+    assert!(
+        after >= spec::success::INSERT_MIN_DEPTH_M,
+        "a 5 N pull drew the plug out to {after} m"
+    );
+
+    let mut world = hanging_plug(&connector, 1.0);
+    press_down(&mut world, 0.030, 5.0);
+    let most = pull_up(&mut world, 0.020, f64::INFINITY, 0.5);
+    let after = depth(&world, &connector);
+    println!("pulled 20 mm: up to {most:.2} N, then {after:.4} m deep");
+    assert!(
+        after < 0.0,
+        "pulled 20 mm up the plug is still {after} m deep"
+    );
+    assert!(
+        (0.8 * retention..1.5 * retention).contains(&most),
+        "the plug came out at a pull of {most} N, not about {retention} N"
+    );
+}

@@ -9,5 +9,6 @@ pub mod contacts;
 pub mod finger_shape;
 pub mod gripper;
 pub mod plug;
+pub mod receptacle;
 pub mod statics;
 pub mod world;

@@ -274,6 +274,7 @@ impl World {
                 squeeze_budget,
             );
             self.cable_contacts.solve(&mut self.cable);
+            crate::physics::receptacle::hold(&mut self.cable, &self.fixtures, h);
             if self.grip.active && self.grip.sliding {
                 self.grip_kinetic_friction(h, &tcp_b, &pad_motion);
             }
