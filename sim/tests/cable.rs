@@ -558,3 +558,71 @@ fn a_wrap_with_a_slack_side_keeps_only_its_set() {
         }
     }
 }
+
+/// A free straight cable lying on the board, pushed sideways 60 mm at its
+/// middle by a finger, its face or its end leading. Board friction (mu 0.4 of
+/// 0.25 N/m) can bend a cable of EI 5e-4 N m^2 only gently: a beam on a
+/// friction bed, dragged, carries at most about q L^2 / 8 (0.02 N m over this
+/// 0.8 m), a curvature under 40 1/m. (The tight turn round a finger's end
+/// that the pivot's and slot's slides meet needs more than the bed: the
+/// fingers' cage holding the cable's line at the gap's mouth.)
+#[test]
+fn a_cable_pushed_sideways_by_a_finger_bends_only_gently() {
+    use cablebt_sim::physics::world::tcp_down_at;
+    let r = 0.5 * spec::cable::DIAMETER_M;
+    for (label, yaw) in [
+        ("face leading", 0.0),
+        ("end leading", std::f64::consts::FRAC_PI_2),
+    ] {
+        let nodes = straight_nodes(Point3::new(0.10, 0.20, r), Vector3::x(), 114);
+        let mut setup = WorldSetup::bare(nodes);
+        let mut tcp = tcp_down_at(Vector3::new(0.50, 0.17, 0.0005));
+        tcp.rotation =
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * tcp.rotation;
+        setup.tcp_in_board = tcp;
+        setup.gripper_width_m = 0.03;
+        let mut world = World::new(setup);
+        world.arm.stream(tcp);
+        for _ in 0..100 {
+            world.step();
+        }
+        let dt = world.config.dt_s;
+        let mut t = world.arm.physical_tcp_in_board();
+        let mut peak: f64 = 0.0;
+        for _ in 0..(0.06 / 0.01 / dt) as usize {
+            t.translation.vector.y += 0.01 * dt;
+            world.arm.stream(t);
+            world.step();
+            peak = peak.max(world.tcp_wrench_in_board.force_n.norm());
+        }
+        for _ in 0..300 {
+            world.step();
+        }
+        let l = world.cable.params.segment_length_m;
+        let (mut sharpest, mut at) = (0.0_f64, 0);
+        for j in 1..world.cable.segments() {
+            let a = world.cable.x[j] - world.cable.x[j - 1];
+            let b = world.cable.x[j + 1] - world.cable.x[j];
+            let k = a.angle(&b) / l;
+            if k > sharpest {
+                (sharpest, at) = (k, j);
+            }
+        }
+        let moved: f64 = (0..world.cable.nodes())
+            .map(|k| (world.cable.x[k].y - 0.20).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "{label}: sharpest bend {sharpest:.1} 1/m at node {at} ({:.0} mm from the pushed point), most moved {:.1} mm, wrench peak {peak:.2} N",
+            (world.cable.x[at].x - 0.50) * 1e3,
+            moved * 1e3
+        );
+        assert!(
+            sharpest < 40.0,
+            "{label}: the pushed cable bent to {sharpest} 1/m, more than the friction bed can"
+        );
+        assert!(
+            moved > 0.03,
+            "{label}: the finger moved the cable only {moved} m"
+        );
+    }
+}

@@ -241,6 +241,64 @@ fn a_held_plug_pushed_into_the_board_meets_it() {
     );
 }
 
+/// A held plug is carried rigidly, so the static world meets it as a stiff
+/// penalty and it may stand a fraction of a millimetre inside a surface; let
+/// go, it must not spring out of that overlap at speed (projected out in one
+/// substep it once left at about 1 m/s, and a plug seated in the receptacle
+/// shot out past the springs' hold). Held pressed down on the board, then
+/// released: it stays within a few centimetres a second.
+#[test]
+fn a_released_plug_leaves_its_overlap_without_a_jump() {
+    use cablebt_sim::physics::world::tcp_down_at;
+    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
+    let segments = 8;
+    let nodes = straight_nodes(Point3::new(0.2, 0.2, axis_z), Vector3::x(), segments);
+    let end = nodes[segments];
+    let mut setup = WorldSetup::bare(nodes);
+    setup.plug = true;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    let centre_x = end.x + 0.5 * ol;
+    setup.tcp_in_board = tcp_down_at(Vector3::new(centre_x, end.y, 0.003));
+    setup.gripper_width_m = 0.030;
+    let mut world = World::new(setup);
+    for _ in 0..300 {
+        world.step();
+    }
+    grasp_within(&mut world, 40.0, 1000);
+    assert!(world.plug_grip.held, "the overmould is not held");
+    let mut tcp = world.arm.physical_tcp_in_board();
+    let mut lowest_bottom = f64::MAX;
+    for step in 0..400 {
+        if step < 200 {
+            tcp.translation.vector.z -= 0.005 * world.config.dt_s;
+        }
+        world.arm.stream(tcp);
+        world.step();
+        let s = world.snapshot().plug_shell_in_board.translation.vector.z;
+        lowest_bottom = lowest_bottom.min(s - axis_z);
+    }
+    let (op, done) = cablebt_hw::Operation::new();
+    world.gripper.start_move(0.030, 0.05, done);
+    let mut fastest: f64 = 0.0;
+    for _ in 0..200 {
+        world.arm.stream(tcp);
+        world.step();
+        if let Some(p) = &world.cable.plug {
+            fastest = fastest.max(p.vel.norm());
+        }
+    }
+    println!(
+        "held {:.3} mm into the board at the lowest, released ({:?}): fastest {fastest:.3} m/s",
+        -lowest_bottom * 1e3,
+        op.poll()
+    );
+    assert!(!world.plug_grip.held, "the plug is still held");
+    assert!(
+        fastest < 0.1,
+        "the released plug left its overlap at {fastest} m/s"
+    );
+}
+
 /// Raises the holders at 5 mm/s until they pull up with `pull_n` or have
 /// risen `travel_m`, then holds them there for `hold_s`; the most they pulled
 /// with, N.
@@ -282,7 +340,10 @@ fn a_seated_plug_stays_until_pulled_past_the_retention() {
     let pulled = pull_up(&mut world, 0.015, 5.0, 1.0);
     let after = depth(&world, &connector);
     println!("5 N: seated {seated:.4} m, pulled with up to {pulled:.2} N, then {after:.4} m deep");
-    assert!(seated > spec::connector::RECEPTACLE_DEPTH_M - 0.0005, "not seated: {seated} m");
+    assert!(
+        seated > spec::connector::RECEPTACLE_DEPTH_M - 0.0005,
+        "not seated: {seated} m"
+    );
     assert!(pulled >= 5.0, "the pull reached only {pulled} N");
     assert!(
         after >= spec::success::INSERT_MIN_DEPTH_M,

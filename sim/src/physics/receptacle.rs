@@ -13,9 +13,9 @@
 
 use nalgebra::{Point3, Vector3};
 
+use cablebt_core::FixtureType;
 use cablebt_core::frames::board_from_fixture;
 use cablebt_core::spec;
-use cablebt_core::FixtureType;
 
 use crate::physics::cable::Cable;
 use crate::snapshot::PlacedFixture;

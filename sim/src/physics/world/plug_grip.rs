@@ -31,7 +31,25 @@ pub struct PlugGrip {
     /// Force the plug exerts on the fingers (both), averaged over the last step, N, in B.
     pub force_n: Vector3<f64>,
     accum: Vector3<f64>,
+    /// Steps left in which a just-released plug's speed is capped (see
+    /// [`RELEASE_SETTLE_STEPS`]).
+    pub settle_steps: u32,
 }
+
+/// Steps after the fingers let go of the plug (or it starts to slip) in which
+/// its speed is capped at [`RELEASE_MAX_SPEED_M_PER_S`]. A held plug is
+/// carried rigidly and the static world meets it as a stiff penalty, so it may
+/// stand a fraction of a millimetre inside a surface; free again, the contact
+/// projection takes it out of that overlap in one substep, and the position
+/// change would become a speed of the overlap over the substep (0.14 mm gave
+/// 0.5 m/s), an energy the penalty never stored. 5 ms at 1 kHz.
+pub const RELEASE_SETTLE_STEPS: u32 = 5;
+
+/// Speed cap of a just-released plug, m/s, and its spin cap, rad/s: above
+/// what gravity gives a falling plug in [`RELEASE_SETTLE_STEPS`] (0.05 m/s),
+/// so a genuine fall or a pull is hardly touched.
+pub const RELEASE_MAX_SPEED_M_PER_S: f64 = 0.05;
+pub const RELEASE_MAX_SPIN_RAD_PER_S: f64 = 5.0;
 
 /// The plug's parts the fingers can grasp, in S: (centre, half extents): the
 /// whole shell and the overmould.
@@ -112,6 +130,9 @@ impl World {
             }
             Some(_) => {
                 // Slipping this step: a free body between the fingers.
+                if p.held {
+                    grip.settle_steps = RELEASE_SETTLE_STEPS;
+                }
                 grip.held = false;
                 p.held = false;
                 if !p.awake {
@@ -121,6 +142,9 @@ impl World {
             }
             None => {
                 grip.slipping = false;
+                if p.held {
+                    grip.settle_steps = RELEASE_SETTLE_STEPS;
+                }
                 p.held = false;
                 if grip.held {
                     grip.held = false;
@@ -208,8 +232,30 @@ impl World {
         }
     }
 
+    /// After a substep's velocity update: a just-released plug's speed and
+    /// spin capped (see [`RELEASE_SETTLE_STEPS`]).
+    pub(super) fn settle_released_plug(&mut self) {
+        if self.plug_grip.settle_steps == 0 {
+            return;
+        }
+        if let Some(p) = &mut self.cable.plug
+            && p.awake
+            && !p.held
+        {
+            let v = p.vel.norm();
+            if v > RELEASE_MAX_SPEED_M_PER_S {
+                p.vel *= RELEASE_MAX_SPEED_M_PER_S / v;
+            }
+            let w = p.omega.norm();
+            if w > RELEASE_MAX_SPIN_RAD_PER_S {
+                p.omega *= RELEASE_MAX_SPIN_RAD_PER_S / w;
+            }
+        }
+    }
+
     /// Closes the step's averages of the plug grip.
     pub(super) fn finish_plug_grip(&mut self, substeps: usize) {
+        self.plug_grip.settle_steps = self.plug_grip.settle_steps.saturating_sub(1);
         self.plug_grip.force_n = self.plug_grip.accum / substeps as f64;
         self.plug_grip.accum = Vector3::zeros();
     }

@@ -279,6 +279,7 @@ impl World {
                 self.grip_kinetic_friction(h, &tcp_b, &pad_motion);
             }
             self.cable.update_velocities(h);
+            self.settle_released_plug();
             if self.grip.active {
                 self.grip_after_substep(h, &gravity, &tcp_b, &pad_motion, &contacts);
             }
