@@ -299,6 +299,109 @@ fn a_released_plug_leaves_its_overlap_without_a_jump() {
     );
 }
 
+/// A held plug lowered onto its own cable lying on the board does not pass
+/// through it: the cable, trapped between the plug and the board, pushes back
+/// on the fingers (the held plug is kinematic), so the plug slips up in the
+/// fingers or the arm stops. The cable runs along -x at y = 0.23 (held there,
+/// as a clamp or a fixture would), turns and comes back along +x 27 mm
+/// nearer, through a half turn, to the plug; the plug is picked up by its
+/// overmould, carried 30 mm across over the first leg and lowered 12 mm.
+#[test]
+fn a_held_plug_lowered_onto_its_cable_meets_it() {
+    use cablebt_sim::physics::world::tcp_down_at;
+    let l = cablebt_sim::scenario::cable_segment_length_m();
+    let r = 0.5 * spec::cable::DIAMETER_M;
+    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
+    let mut nodes = Vec::new();
+    let (x0, y0) = (0.26, 0.23);
+    for k in 0..=14 {
+        nodes.push(Point3::new(x0 - k as f64 * l, y0, axis_z));
+    }
+    // A half turn of six segments' length, then back along +x.
+    let xc = x0 - 14.0 * l;
+    let radius = 6.0 * l / std::f64::consts::PI;
+    for k in 1..=6 {
+        let phi = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI / 6.0;
+        nodes.push(Point3::new(
+            xc + radius * phi.cos(),
+            y0 - radius + radius * phi.sin(),
+            axis_z,
+        ));
+    }
+    for k in 1..=8 {
+        nodes.push(Point3::new(xc + k as f64 * l, y0 - 2.0 * radius, axis_z));
+    }
+    let [_, _, sl] = spec::plug::SHELL_SIZE_M;
+    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
+    // Settled once with the gripper parked, to find the overmould; then again
+    // with the fingers open round it.
+    let settled = |tcp: Option<Vector3<f64>>| {
+        let mut setup = WorldSetup::bare(nodes.clone());
+        setup.plug = true;
+        if let Some(at) = tcp {
+            setup.tcp_in_board = tcp_down_at(at);
+            setup.gripper_width_m = 0.030;
+        }
+        let mut world = World::new(setup);
+        for _ in 0..300 {
+            world.step();
+        }
+        world
+    };
+    let shell = settled(None).snapshot().plug_shell_in_board;
+    let centre = shell * Point3::new(0.0, 0.0, -sl - 0.5 * ol);
+    let mut world = settled(Some(Vector3::new(centre.x, centre.y, 0.003)));
+    // The first leg held where it lies (as a clamp or a fixture would).
+    world.holders = (0..=14).map(|k| hold(&world, k)).collect();
+    grasp_within(&mut world, 20.0, 1000);
+    assert!(world.plug_grip.held, "the overmould is not held");
+    let dt = world.config.dt_s;
+    let mut tcp = world.arm.physical_tcp_in_board();
+    // Up 15 mm, across 30 mm over the first leg, then down 12 mm at 5 mm/s.
+    let moves = [
+        (Vector3::z(), 0.015, 0.02),
+        (Vector3::y(), 0.03, 0.02),
+        (-Vector3::z(), 0.012, 0.005),
+    ];
+    let mut lowest_bottom = f64::MAX;
+    for (dir, dist, speed) in moves {
+        for _ in 0..(dist / speed / dt) as usize {
+            tcp.translation.vector += dir * (speed * dt);
+            world.arm.stream(tcp);
+            world.step();
+        }
+    }
+    let mut most_push: f64 = 0.0;
+    for _ in 0..300 {
+        world.arm.stream(tcp);
+        world.step();
+        let s = world.snapshot().plug_shell_in_board.translation.vector.z;
+        lowest_bottom = lowest_bottom.min(s - axis_z);
+        most_push = most_push.max(
+            world
+                .cable_contacts
+                .held_plug_push(&world.cable, spec::sim_model::ARM_CONTACT_STIFFNESS_N_PER_M)
+                .norm(),
+        );
+    }
+    let under = world.cable.x[..=14]
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "lowest underside of the plug {:.2} mm over the board, the cable under it as low as {:.2} mm, its push on the plug up to {most_push:.1} N, held {}, protective stop {}",
+        lowest_bottom * 1e3,
+        under * 1e3,
+        world.plug_grip.held,
+        world.snapshot().protective_stop
+    );
+    assert!(
+        lowest_bottom > 2.0 * r - 0.0007,
+        "the held plug went down to {:.2} mm, through the 4 mm cable under it",
+        lowest_bottom * 1e3
+    );
+}
+
 /// Raises the holders at 5 mm/s until they pull up with `pull_n` or have
 /// risen `travel_m`, then holds them there for `hold_s`; the most they pulled
 /// with, N.

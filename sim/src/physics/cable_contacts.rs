@@ -374,6 +374,37 @@ impl CableContacts {
         }
     }
 
+    /// The push of the cable on a plug the fingers hold, N in B: the overlap
+    /// left in every segment-on-plug contact times `stiffness_n_per_m`, the
+    /// penalty the static world's push on a held plug is. A held plug is
+    /// kinematic, so the projection moves only the cable; where the cable is
+    /// trapped (between the plug and a fixture) the overlap stays, and without
+    /// this the fingers would carry the plug through it unfelt.
+    pub fn held_plug_push(&self, cable: &Cable, stiffness_n_per_m: f64) -> Vector3<f64> {
+        let Some(plug) = &cable.plug else {
+            return Vector3::zeros();
+        };
+        let r = cable.params.radius_m;
+        let mut push = Vector3::zeros();
+        for c in &self.contacts {
+            let Partner::Plug {
+                point_in_shell,
+                normal_in_shell,
+            } = c.partner
+            else {
+                continue;
+            };
+            let n = plug.rot * normal_in_shell;
+            let on_plug = plug.point(&point_in_shell);
+            let seg = lerp(&cable.x[c.i], &cable.x[c.i + 1], c.s);
+            let gap = n.dot(&(seg - on_plug)) - r;
+            if gap < 0.0 {
+                push -= n * (stiffness_n_per_m * -gap);
+            }
+        }
+        push
+    }
+
     /// Projects every contact once, with friction (one call a substep, after
     /// the other contacts).
     pub fn solve(&mut self, cable: &mut Cable) {

@@ -21,9 +21,9 @@ use crate::physics::cable::Cable;
 use crate::snapshot::PlacedFixture;
 
 /// Depth of the shell's tip below the housing's top in `fixture`, m, and
-/// whether the shell's tip lies inside the opening across it (its centre
-/// within the clearance of the opening's middle); `None` when the shell does
-/// not point down into the receptacle.
+/// whether the shell's tip lies across the opening (its centre inside the
+/// opening's outline); `None` when the shell does not point down into the
+/// receptacle.
 pub fn seated_depth(
     shell_in_board: &nalgebra::Isometry3<f64>,
     fixture: &PlacedFixture,
@@ -41,8 +41,10 @@ pub fn seated_depth(
         .fold(f64::NEG_INFINITY, f64::max);
     let depth = spec::connector::HEIGHT_M - shallowest;
     let tip = fixture_from_shell * Point3::origin();
-    let across = tip.x.abs() <= 0.5 * (spec::connector::RECEPTACLE_X_M - sx) + 1e-4
-        && tip.y.abs() <= 0.5 * (spec::connector::RECEPTACLE_Y_M - sy) + 1e-4;
+    // Inside the opening's outline: a held plug pressed against a wall may
+    // stand a fraction of a millimetre in it, beyond the clearance.
+    let across = tip.x.abs() <= 0.5 * spec::connector::RECEPTACLE_X_M
+        && tip.y.abs() <= 0.5 * spec::connector::RECEPTACLE_Y_M;
     Some((depth, across))
 }
 
