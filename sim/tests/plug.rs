@@ -377,19 +377,14 @@ fn a_held_plug_lowered_onto_its_cable_meets_it() {
         world.step();
         let s = world.snapshot().plug_shell_in_board.translation.vector.z;
         lowest_bottom = lowest_bottom.min(s - axis_z);
-        most_push = most_push.max(
-            world
-                .cable_contacts
-                .held_plug_push(&world.cable, spec::sim_model::ARM_CONTACT_STIFFNESS_N_PER_M)
-                .norm(),
-        );
+        most_push = most_push.max(world.tcp_wrench_in_board.force_n.norm());
     }
     let under = world.cable.x[..=14]
         .iter()
         .map(|p| p.z)
         .fold(f64::INFINITY, f64::min);
     println!(
-        "lowest underside of the plug {:.2} mm over the board, the cable under it as low as {:.2} mm, its push on the plug up to {most_push:.1} N, held {}, protective stop {}",
+        "lowest underside of the plug {:.2} mm over the board, the cable under it as low as {:.2} mm, the wrist force up to {most_push:.1} N, held {}, protective stop {}",
         lowest_bottom * 1e3,
         under * 1e3,
         world.plug_grip.held,

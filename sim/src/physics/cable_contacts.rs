@@ -66,6 +66,8 @@ pub struct CableContact {
     pub normal: Vector3<f64>,
     /// Normal positional impulse summed over the step, kg m.
     pub impulse_normal: f64,
+    /// The part of `impulse_normal` a held plug's push has already counted.
+    pub impulse_taken: f64,
 }
 
 /// Detects and solves the cable's contacts with itself and its plug.
@@ -291,6 +293,7 @@ impl CableContacts {
                     partner: Partner::Segment { j, t },
                     normal,
                     impulse_normal: 0.0,
+                    impulse_taken: 0.0,
                 });
             }
         }
@@ -368,25 +371,33 @@ impl CableContacts {
                         },
                         normal: shell.rotation * n_box,
                         impulse_normal: 0.0,
+                        impulse_taken: 0.0,
                     });
                 }
             }
         }
     }
 
-    /// The push of the cable on a plug the fingers hold, N in B: the overlap
-    /// left in every segment-on-plug contact times `stiffness_n_per_m`, the
-    /// penalty the static world's push on a held plug is. A held plug is
-    /// kinematic, so the projection moves only the cable; where the cable is
-    /// trapped (between the plug and a fixture) the overlap stays, and without
-    /// this the fingers would carry the plug through it unfelt.
-    pub fn held_plug_push(&self, cable: &Cable, stiffness_n_per_m: f64) -> Vector3<f64> {
+    /// The push of the cable on a plug the fingers hold over the substep just
+    /// solved (`h` seconds), N in B. A held plug is kinematic, so the
+    /// projection moves only the cable: the normal impulse it gave the cable
+    /// since the last call, over `h^2`, is the plug's push on the cable and so
+    /// the cable's on the plug; and where the cable cannot move (held, asleep)
+    /// the overlap left, times `stiffness_n_per_m` (the penalty the static
+    /// world's push on a held plug is). Without it the fingers carried the plug
+    /// through a cable trapped against the board or a fixture unfelt.
+    pub fn held_plug_push(
+        &mut self,
+        cable: &Cable,
+        h: f64,
+        stiffness_n_per_m: f64,
+    ) -> Vector3<f64> {
         let Some(plug) = &cable.plug else {
             return Vector3::zeros();
         };
         let r = cable.params.radius_m;
         let mut push = Vector3::zeros();
-        for c in &self.contacts {
+        for c in &mut self.contacts {
             let Partner::Plug {
                 point_in_shell,
                 normal_in_shell,
@@ -395,6 +406,11 @@ impl CableContacts {
                 continue;
             };
             let n = plug.rot * normal_in_shell;
+            let fresh = c.impulse_normal - c.impulse_taken;
+            c.impulse_taken = c.impulse_normal;
+            if h > 0.0 {
+                push -= n * (fresh / (h * h));
+            }
             let on_plug = plug.point(&point_in_shell);
             let seg = lerp(&cable.x[c.i], &cable.x[c.i + 1], c.s);
             let gap = n.dot(&(seg - on_plug)) - r;

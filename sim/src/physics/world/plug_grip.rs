@@ -197,7 +197,7 @@ impl World {
                     push += c.normal_other * (k_env * -gap);
                 }
             }
-            push += self.cable_contacts.held_plug_push(&self.cable, k_env);
+            push += self.cable_contacts.held_plug_push(&self.cable, h, k_env);
             let f = self.cable.reaction[n - 1] / (h * h) + gravity * spec::plug::MASS_KG + push;
             self.plug_grip.accum += f;
             let tangential = f - normal * f.dot(&normal);
