@@ -193,11 +193,9 @@ fn a_grasp_of_the_overmould_lifts_the_plug() {
     );
 }
 
-/// A plug held across its overmould and lowered into the board meets it: it
-/// slips up in the fingers (or stops the arm) instead of passing through it
-/// unfelt (a held plug is asleep; its contacts were once skipped).
-#[test]
-fn a_held_plug_pushed_into_the_board_meets_it() {
+/// A plug lying on the board at the end of a short straight cable, grasped
+/// across its overmould with `force_n`, the finger tips 3 mm up.
+fn grasped_lying_plug(force_n: f64) -> World {
     use cablebt_sim::physics::world::tcp_down_at;
     let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
     let segments = 8;
@@ -213,14 +211,24 @@ fn a_held_plug_pushed_into_the_board_meets_it() {
     for _ in 0..300 {
         world.step();
     }
-    grasp_within(&mut world, 5.0, 1000);
+    grasp_within(&mut world, force_n, 1000);
     assert!(world.plug_grip.held, "the overmould is not held");
-    // Down 2.5 mm at 5 mm/s: the finger tips stay 0.5 mm above the board, the
-    // plug's underside would go 2.5 mm into it.
+    world
+}
+
+/// Lowers the held plug at 5 mm/s for `down_steps`, then holds the arm there
+/// until `steps` have passed; the arm's last target and the lowest the plug's
+/// underside came over the board, m.
+fn lower_held_plug(
+    world: &mut World,
+    down_steps: usize,
+    steps: usize,
+) -> (nalgebra::Isometry3<f64>, f64) {
+    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
     let mut tcp = world.arm.physical_tcp_in_board();
     let mut lowest_bottom = f64::MAX;
-    for step in 0..1000 {
-        if step < 500 {
+    for step in 0..steps {
+        if step < down_steps {
             tcp.translation.vector.z -= 0.005 * world.config.dt_s;
         }
         world.arm.stream(tcp);
@@ -228,6 +236,18 @@ fn a_held_plug_pushed_into_the_board_meets_it() {
         let s = world.snapshot().plug_shell_in_board.translation.vector.z;
         lowest_bottom = lowest_bottom.min(s - axis_z);
     }
+    (tcp, lowest_bottom)
+}
+
+/// A plug held across its overmould and lowered into the board meets it: it
+/// slips up in the fingers (or stops the arm) instead of passing through it
+/// unfelt (a held plug is asleep; its contacts were once skipped).
+#[test]
+fn a_held_plug_pushed_into_the_board_meets_it() {
+    let mut world = grasped_lying_plug(5.0);
+    // Down 2.5 mm at 5 mm/s: the finger tips stay 0.5 mm above the board, the
+    // plug's underside would go 2.5 mm into it.
+    let (_, lowest_bottom) = lower_held_plug(&mut world, 500, 1000);
     println!(
         "lowest underside of the plug {:.3} mm, held {}, protective stop {}",
         lowest_bottom * 1e3,
@@ -249,34 +269,8 @@ fn a_held_plug_pushed_into_the_board_meets_it() {
 /// released: it stays within a few centimetres a second.
 #[test]
 fn a_released_plug_leaves_its_overlap_without_a_jump() {
-    use cablebt_sim::physics::world::tcp_down_at;
-    let axis_z = 0.5 * spec::plug::OVERMOULD_SIZE_M[1];
-    let segments = 8;
-    let nodes = straight_nodes(Point3::new(0.2, 0.2, axis_z), Vector3::x(), segments);
-    let end = nodes[segments];
-    let mut setup = WorldSetup::bare(nodes);
-    setup.plug = true;
-    let [_, _, ol] = spec::plug::OVERMOULD_SIZE_M;
-    let centre_x = end.x + 0.5 * ol;
-    setup.tcp_in_board = tcp_down_at(Vector3::new(centre_x, end.y, 0.003));
-    setup.gripper_width_m = 0.030;
-    let mut world = World::new(setup);
-    for _ in 0..300 {
-        world.step();
-    }
-    grasp_within(&mut world, 40.0, 1000);
-    assert!(world.plug_grip.held, "the overmould is not held");
-    let mut tcp = world.arm.physical_tcp_in_board();
-    let mut lowest_bottom = f64::MAX;
-    for step in 0..400 {
-        if step < 200 {
-            tcp.translation.vector.z -= 0.005 * world.config.dt_s;
-        }
-        world.arm.stream(tcp);
-        world.step();
-        let s = world.snapshot().plug_shell_in_board.translation.vector.z;
-        lowest_bottom = lowest_bottom.min(s - axis_z);
-    }
+    let mut world = grasped_lying_plug(40.0);
+    let (tcp, lowest_bottom) = lower_held_plug(&mut world, 200, 400);
     let (op, done) = cablebt_hw::Operation::new();
     world.gripper.start_move(0.030, 0.05, done);
     let mut fastest: f64 = 0.0;
