@@ -522,9 +522,9 @@ fn cable_dropped_onto_the_plug_rests_on_it() {
 }
 
 /// Whether a route's last pivot can hold once the task ends. A task's cable
-/// is longer than its route (1 m against 0.65 to 0.82 m for the six standard
-/// boards), so once the plug is in, the cable beyond the last fixture lies
-/// slack. The cable comes clamped from the START side, is wound round the shaft
+/// is longer than its route (1 m against 0.63 to 0.80 m between the fixtures'
+/// centres on the six standard boards), so once the plug is in, the cable
+/// beyond the last fixture lies slack. The cable comes clamped from the START side, is wound round the shaft
 /// under the 0.5 N a primitive keeps, and the end beyond it is let go. This
 /// prints the turn each nominal cable keeps over the drawn yield range. It
 /// asserts only that the turn is kept at most in part: a slack side keeps only
